@@ -1,0 +1,128 @@
+//! Configuration dependent stiffness (paper Eq. 4–10): how null-space motion and the two common
+//! mode stiffnesses change K_c, and the update that drives K_c towards K_cd.
+//!
+//! The paper prints J_γi and J_Kcms,i without the outer −K_c(·)K_c of Eq. 4, which makes them
+//! derivatives of the compliance, not of K_c; stepping with them moves e_K the wrong way. Here both
+//! are derived from Eq. 4, dK_c = −K_c dC K_c with C = J_R K_J⁻¹ J_Rᵀ, and checked against finite
+//! differences of vec(K_c).
+
+use nalgebra::SMatrix;
+
+use crate::stiffness::symvec::sym_vec;
+use crate::{CELL_DOF, CellVector, Matrix6, RelativeJacobian, SYM6_LEN, SymVec};
+
+/// Dimension of the null space of the stacked task Jacobian [J_1; J_R] (14 − 3 − 6): the subspace
+/// C of Eq. 12 in which CDS moves.
+pub const NULL_DIM: usize = CELL_DOF - 9;
+/// Unknowns of Eq. 9: the null-space velocities γ̇ then the two k̇_cms.
+pub const Y_DIM: usize = NULL_DIM + 2;
+
+/// Orthonormal null-space basis (columns).
+pub type NullBasis = SMatrix<f64, CELL_DOF, NULL_DIM>;
+/// J_y of Eq. 9: 21 × (5 + 2).
+pub type StiffnessJacobian = SMatrix<f64, SYM6_LEN, Y_DIM>;
+
+/// dJ_R/dt for a joint velocity: Σ_k ∂J_R/∂q_k q̇_k (the dJ_R/dq [q̇] of P1, P2).
+pub fn jacobian_rate(dj_rel: &[RelativeJacobian; CELL_DOF], qdot: &CellVector) -> RelativeJacobian {
+    let mut out = RelativeJacobian::zeros();
+    for (k, dj) in dj_rel.iter().enumerate() {
+        if qdot[k] != 0.0 {
+            out += dj * qdot[k];
+        }
+    }
+    out
+}
+
+/// Eq. 4 for joint motion alone (K̇_J = 0): K̇_c = −K_c [J̇_R K_J⁻¹ J_Rᵀ + (·)ᵀ] K_c.
+/// This is −K_c [P + Pᵀ] K_c of Eq. 6 with P = P1 (task motion) or P2 (null-space motion).
+pub fn stiffness_rate_from_motion(
+    k_c: &Matrix6,
+    j_rel: &RelativeJacobian,
+    j_rel_rate: &RelativeJacobian,
+    k_joint: &CellVector,
+) -> Matrix6 {
+    let mut jk = *j_rel;
+    for (i, mut col) in jk.column_iter_mut().enumerate() {
+        col /= k_joint[i];
+    }
+    let p = j_rel_rate * jk.transpose();
+    -k_c * (p + p.transpose()) * k_c
+}
+
+/// Eq. 4 for joint-stiffness change alone (P3): K̇_c = −K_c J_R d(K_J⁻¹)/dt J_Rᵀ K_c with
+/// d(K_J⁻¹)/dt = −K_J⁻² K̇_J.
+pub fn stiffness_rate_from_joint_stiffness(
+    k_c: &Matrix6,
+    j_rel: &RelativeJacobian,
+    k_joint: &CellVector,
+    k_joint_rate: &CellVector,
+) -> Matrix6 {
+    let mut jk = *j_rel;
+    for (i, mut col) in jk.column_iter_mut().enumerate() {
+        col *= k_joint_rate[i] / (k_joint[i] * k_joint[i]);
+    }
+    k_c * (jk * j_rel.transpose()) * k_c
+}
+
+/// Eq. 9: J_y = [J_γ J_Kcms], the Jacobian of vec(K_c) w.r.t. the null-space velocities along
+/// `basis`'s columns and the two common mode stiffnesses (`scales_a`, `scales_b` = ∂K_J/∂k_cms,i).
+pub fn stiffness_jacobian(
+    k_c: &Matrix6,
+    j_rel: &RelativeJacobian,
+    dj_rel: &[RelativeJacobian; CELL_DOF],
+    k_joint: &CellVector,
+    basis: &NullBasis,
+    scales: [&CellVector; 2],
+) -> StiffnessJacobian {
+    let mut j_y = StiffnessJacobian::zeros();
+    for i in 0..NULL_DIM {
+        let n_i: CellVector = basis.column(i).into_owned();
+        let rate = jacobian_rate(dj_rel, &n_i);
+        let col: SymVec = sym_vec(&stiffness_rate_from_motion(k_c, j_rel, &rate, k_joint));
+        j_y.set_column(i, &col);
+    }
+    for (i, s) in scales.iter().enumerate() {
+        let col = sym_vec(&stiffness_rate_from_joint_stiffness(k_c, j_rel, k_joint, s));
+        j_y.set_column(NULL_DIM + i, &col);
+    }
+    j_y
+}
+
+/// Eq. 10 with damped least squares: ẏ = J_y⁺ r, r = vec(dK̃_c/dt) + K_ps e_s.
+///
+/// The columns are scaled to unit norm before damping (γ̇ in rad/s and k̇_cms in N·m/rad/s differ by
+/// orders of magnitude), so `damping` is dimensionless. Columns with `active[i] == false` are held
+/// at zero (γ̇ = 0 for the `cms_only` mode). Returns ẏ and the condition number of the scaled,
+/// active J_y.
+pub fn stiffness_update(
+    j_y: &StiffnessJacobian,
+    rhs: &SymVec,
+    active: &[bool; Y_DIM],
+    damping: f64,
+) -> (SMatrix<f64, Y_DIM, 1>, f64) {
+    let mut scale = [0.0; Y_DIM];
+    let mut a = *j_y;
+    for i in 0..Y_DIM {
+        let n = j_y.column(i).norm();
+        scale[i] = if active[i] && n > 0.0 { 1.0 / n } else { 0.0 };
+        let mut col = a.column_mut(i);
+        col *= scale[i];
+    }
+    let mut normal = a.transpose() * a;
+    for i in 0..Y_DIM {
+        if scale[i] == 0.0 {
+            normal[(i, i)] = 1.0;
+        } else {
+            normal[(i, i)] += damping;
+        }
+    }
+    let b = a.transpose() * rhs;
+    let eig = normal.symmetric_eigenvalues();
+    let cond = (eig.max() / eig.min().max(f64::MIN_POSITIVE)).sqrt();
+    let z = normal
+        .cholesky()
+        .map(|c| c.solve(&b))
+        .unwrap_or_else(SMatrix::zeros);
+    let y = SMatrix::<f64, Y_DIM, 1>::from_fn(|i, _| z[i] * scale[i]);
+    (y, cond)
+}

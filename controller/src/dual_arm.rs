@@ -1,0 +1,205 @@
+//! Dual-arm kinematics (paper §II-A, Eq. 1): the relative pose of the tool in the object frame and
+//! the relative Jacobian J_R mapping `q̇ = [q̇_A; q̇_B]` to the tool's twist relative to Σ_obj.
+
+use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
+
+use crate::kinematics::{self, ChainState};
+use crate::{ARM_DOF, ArmJacobian, ArmVector, CELL_DOF, CellVector, RelativeJacobian, SerialChain};
+
+/// The cell: two arms, their bases in the world, the object on arm A and the tool on arm B.
+#[derive(Clone, Debug)]
+pub struct DualArmCell {
+    /// Arm A, which rigidly holds the object.
+    pub arm_a: SerialChain,
+    /// Arm B, which holds the tool (peg).
+    pub arm_b: SerialChain,
+    /// Pose of arm A's base in the world.
+    pub t_world_base_a: Isometry3<f64>,
+    /// Pose of arm B's base in the world.
+    pub t_world_base_b: Isometry3<f64>,
+    /// Object frame Σ_obj (the hole frame) on arm A's flange.
+    pub t_flange_obj: Isometry3<f64>,
+    /// Tool frame Σ_T (the peg tip) on arm B's flange.
+    pub t_flange_tool: Isometry3<f64>,
+}
+
+/// Kinematic state of the cell at one configuration.
+#[derive(Clone, Debug)]
+pub struct DualArmState {
+    /// The configuration `[q_A; q_B]`.
+    pub q: CellVector,
+    /// Arm A's chain in its base frame.
+    pub arm_a: ChainState,
+    /// Arm B's chain in its base frame.
+    pub arm_b: ChainState,
+    /// Σ_obj in the world.
+    pub t_world_obj: Isometry3<f64>,
+    /// Σ_T in the world.
+    pub t_world_tool: Isometry3<f64>,
+    /// Σ_T in Σ_obj.
+    pub t_obj_tool: Isometry3<f64>,
+    /// Jacobian of the object origin in arm A's base frame, 6×7.
+    pub j_base_a_obj: ArmJacobian,
+    /// Jacobian of the tool origin in arm B's base frame, 6×7.
+    pub j_base_b_tool: ArmJacobian,
+    /// Jacobian of the object origin (arm A), world frame, 6×7.
+    pub j_world_obj: ArmJacobian,
+    /// Jacobian of the tool origin (arm B), world frame, 6×7.
+    pub j_world_tool: ArmJacobian,
+    /// World-frame axes of all 14 joints (arm A then arm B).
+    pub axes_world: [Vector3<f64>; CELL_DOF],
+    /// The relative Jacobian J_R (Eq. 1).
+    pub j_rel: RelativeJacobian,
+}
+
+/// Splits the cell vector into the two arms' vectors.
+pub fn split(q: &CellVector) -> (ArmVector, ArmVector) {
+    (
+        q.fixed_rows::<ARM_DOF>(0).into_owned(),
+        q.fixed_rows::<ARM_DOF>(ARM_DOF).into_owned(),
+    )
+}
+
+/// Joins two arms' vectors into the cell vector `[a; b]`.
+pub fn join(a: &ArmVector, b: &ArmVector) -> CellVector {
+    let mut q = CellVector::zeros();
+    q.fixed_rows_mut::<ARM_DOF>(0).copy_from(a);
+    q.fixed_rows_mut::<ARM_DOF>(ARM_DOF).copy_from(b);
+    q
+}
+
+/// Eq. 1: the relative Jacobian from the world-frame Jacobians of the object origin (arm A) and the
+/// tool origin (arm B).
+///
+/// With `R` = R_world_obj and `r = p_tool − p_obj` (world), the tool origin's coordinates in Σ_obj
+/// change as `Rᵀ (ṗ_T − ṗ_obj − ω_obj × r)` and the relative angular velocity is `Rᵀ (ω_T − ω_obj)`,
+/// so `J_R = blockdiag(Rᵀ, Rᵀ) · [[−J_A,v + [r]× J_A,ω, J_B,v], [−J_A,ω, J_B,ω]]`.
+pub fn relative_jacobian(
+    r_world_obj: &Rotation3<f64>,
+    r: &Vector3<f64>,
+    j_world_obj: &ArmJacobian,
+    j_world_tool: &ArmJacobian,
+) -> RelativeJacobian {
+    let m = world_relative_jacobian(r, j_world_obj, j_world_tool);
+    rotate_rows(&r_world_obj.matrix().transpose(), &m)
+}
+
+/// The world-frame factor M of J_R = blockdiag(Rᵀ, Rᵀ) M.
+fn world_relative_jacobian(
+    r: &Vector3<f64>,
+    j_a: &ArmJacobian,
+    j_b: &ArmJacobian,
+) -> RelativeJacobian {
+    let rx = r.cross_matrix();
+    let mut m = RelativeJacobian::zeros();
+    let jav = j_a.fixed_rows::<3>(0);
+    let jaw = j_a.fixed_rows::<3>(3);
+    m.fixed_view_mut::<3, ARM_DOF>(0, 0)
+        .copy_from(&(-jav + rx * jaw));
+    m.fixed_view_mut::<3, ARM_DOF>(3, 0).copy_from(&(-jaw));
+    m.fixed_view_mut::<6, ARM_DOF>(0, ARM_DOF).copy_from(j_b);
+    m
+}
+
+fn rotate_rows(rt: &Matrix3<f64>, m: &RelativeJacobian) -> RelativeJacobian {
+    let mut out = RelativeJacobian::zeros();
+    out.fixed_rows_mut::<3>(0)
+        .copy_from(&(rt * m.fixed_rows::<3>(0)));
+    out.fixed_rows_mut::<3>(3)
+        .copy_from(&(rt * m.fixed_rows::<3>(3)));
+    out
+}
+
+impl DualArmCell {
+    /// Forward kinematics of both arms, the relative pose and J_R. Allocation-free.
+    pub fn state(&self, q: &CellVector) -> DualArmState {
+        let (qa, qb) = split(q);
+        let arm_a = self.arm_a.forward(&qa);
+        let arm_b = self.arm_b.forward(&qb);
+        let t_world_obj = self.t_world_base_a * arm_a.t_base_tip * self.t_flange_obj;
+        let t_world_tool = self.t_world_base_b * arm_b.t_base_tip * self.t_flange_tool;
+        let t_obj_tool = t_world_obj.inverse() * t_world_tool;
+
+        let p_obj_base_a = (arm_a.t_base_tip * self.t_flange_obj).translation.vector;
+        let p_tool_base_b = (arm_b.t_base_tip * self.t_flange_tool).translation.vector;
+        let r_wa = self.t_world_base_a.rotation.to_rotation_matrix();
+        let r_wb = self.t_world_base_b.rotation.to_rotation_matrix();
+        let j_base_a_obj = kinematics::point_jacobian(&arm_a, &p_obj_base_a);
+        let j_base_b_tool = kinematics::point_jacobian(&arm_b, &p_tool_base_b);
+        let j_world_obj = kinematics::express_in(&r_wa, &j_base_a_obj);
+        let j_world_tool = kinematics::express_in(&r_wb, &j_base_b_tool);
+        let axes_world = std::array::from_fn(|i| {
+            if i < ARM_DOF {
+                r_wa * arm_a.axes[i]
+            } else {
+                r_wb * arm_b.axes[i - ARM_DOF]
+            }
+        });
+        let r = t_world_tool.translation.vector - t_world_obj.translation.vector;
+        let j_rel = relative_jacobian(
+            &t_world_obj.rotation.to_rotation_matrix(),
+            &r,
+            &j_world_obj,
+            &j_world_tool,
+        );
+        DualArmState {
+            q: *q,
+            arm_a,
+            arm_b,
+            t_world_obj,
+            t_world_tool,
+            t_obj_tool,
+            j_base_a_obj,
+            j_base_b_tool,
+            j_world_obj,
+            j_world_tool,
+            axes_world,
+            j_rel,
+        }
+    }
+
+    /// Analytic ∂J_R/∂q_k for k = 0..14 (the dJ_R/dq of Eq. 4), from the arms' ∂J/∂q and the
+    /// derivatives of R_world_obj and r.
+    pub fn relative_jacobian_derivatives(&self, s: &DualArmState) -> [RelativeJacobian; CELL_DOF] {
+        let r_wa = self.t_world_base_a.rotation.to_rotation_matrix();
+        let r_wb = self.t_world_base_b.rotation.to_rotation_matrix();
+        // ∂J/∂q of the arms in their base frames; re-expressed in the world below (the base
+        // rotations are constant).
+        let da = kinematics::point_jacobian_derivatives(&s.arm_a, &s.j_base_a_obj);
+        let db = kinematics::point_jacobian_derivatives(&s.arm_b, &s.j_base_b_tool);
+        let rt = s
+            .t_world_obj
+            .rotation
+            .to_rotation_matrix()
+            .matrix()
+            .transpose();
+        let r = s.t_world_tool.translation.vector - s.t_world_obj.translation.vector;
+        let m = world_relative_jacobian(&r, &s.j_world_obj, &s.j_world_tool);
+        let jaw = s.j_world_obj.fixed_rows::<3>(3);
+        std::array::from_fn(|k| {
+            let mut dm = RelativeJacobian::zeros();
+            if k < ARM_DOF {
+                let dja = kinematics::express_in(&r_wa, &da[k]);
+                let dr: Vector3<f64> = -s.j_world_obj.fixed_view::<3, 1>(0, k).into_owned();
+                dm.fixed_view_mut::<3, ARM_DOF>(0, 0).copy_from(
+                    &(-dja.fixed_rows::<3>(0)
+                        + dr.cross_matrix() * jaw
+                        + r.cross_matrix() * dja.fixed_rows::<3>(3)),
+                );
+                dm.fixed_view_mut::<3, ARM_DOF>(3, 0)
+                    .copy_from(&(-dja.fixed_rows::<3>(3)));
+                // ∂Rᵀ/∂q_k = −Rᵀ [z_k]×, z_k the world axis of arm A's joint k.
+                let drt = -rt * s.axes_world[k].cross_matrix();
+                rotate_rows(&drt, &m) + rotate_rows(&rt, &dm)
+            } else {
+                let kb = k - ARM_DOF;
+                let djb = kinematics::express_in(&r_wb, &db[kb]);
+                let dr: Vector3<f64> = s.j_world_tool.fixed_view::<3, 1>(0, kb).into_owned();
+                dm.fixed_view_mut::<3, ARM_DOF>(0, 0)
+                    .copy_from(&(dr.cross_matrix() * jaw));
+                dm.fixed_view_mut::<6, ARM_DOF>(0, ARM_DOF).copy_from(&djb);
+                rotate_rows(&rt, &dm)
+            }
+        })
+    }
+}

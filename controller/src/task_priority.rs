@@ -1,0 +1,112 @@
+//! Task priority (paper Eq. 11–12, after Nakamura and Chiaverini): the object position first, the
+//! relative tool motion second, the stiffness optimisation in what is left.
+//!
+//! Eq. 12 as printed has Ĵ₂ = J₂(I − J₂⁺J₂), which is identically zero; the standard form
+//! Ĵ₂ = J₂(I − J₁⁺J₁) is used. The third term does not use the printed projector product
+//! (I − J₁⁺J₁)(I − Ĵ₂⁺Ĵ₂), which with damped inverses leaks into both tasks; instead CDS moves
+//! along an orthonormal basis of the null space of the stacked task Jacobian [J₁; J_R] (the
+//! subspace C of Eq. 12, dimension 14 − 9 = 5), which disturbs neither task exactly.
+
+use nalgebra::{SMatrix, SymmetricEigen, Vector3};
+
+use crate::cds::{NULL_DIM, NullBasis};
+use crate::{ARM_DOF, CELL_DOF, CellMatrix, CellVector, DualArmState, Vector6};
+
+/// J₁ of Eq. 11: the object origin's linear velocity in the world, arm A's joints only (3×14).
+pub type ObjectJacobian = SMatrix<f64, 3, CELL_DOF>;
+
+/// Stacked task Jacobian [J₁; J_R] (9×14).
+pub type TaskJacobian = SMatrix<f64, 9, CELL_DOF>;
+
+/// J₁: rows of the world-frame object Jacobian's linear part, zeros for arm B.
+pub fn object_jacobian(state: &DualArmState) -> ObjectJacobian {
+    let mut j1 = ObjectJacobian::zeros();
+    j1.fixed_view_mut::<3, ARM_DOF>(0, 0)
+        .copy_from(&state.j_world_obj.fixed_rows::<3>(0));
+    j1
+}
+
+/// Damped least-squares inverse B⁺ = Bᵀ(BBᵀ + λI)⁻¹ (paper §II-D, [28]).
+pub fn dls_pinv<const R: usize>(
+    b: &SMatrix<f64, R, CELL_DOF>,
+    damping: f64,
+) -> SMatrix<f64, CELL_DOF, R> {
+    let bbt = b * b.transpose() + SMatrix::<f64, R, R>::identity() * damping;
+    match bbt.cholesky() {
+        Some(c) => b.transpose() * c.inverse(),
+        None => SMatrix::zeros(),
+    }
+}
+
+/// Result of [`prioritized_velocity`].
+#[derive(Clone, Copy, Debug)]
+pub struct TaskSolution {
+    /// Joint velocity of the first two tasks (Eq. 12 without its third term).
+    pub qdot: CellVector,
+    /// Orthonormal basis of the null space of [J₁; J_R] (5 columns).
+    pub null_basis: NullBasis,
+    /// Numerical rank of [J₁; J_R] (9 when both tasks are feasible).
+    pub rank: usize,
+    /// σ_max/σ_min over the 9 task directions of [J₁; J_R].
+    pub condition: f64,
+}
+
+/// Eq. 11–12: `q̇ = J₁⁺ṙ₁ + Ĵ₂⁺(ṙ₂ − J₂J₁⁺ṙ₁)` with Ĵ₂ = J₂(I − J₁⁺J₁), damped inverses, and the
+/// null-space basis for the third term.
+pub fn prioritized_velocity(
+    state: &DualArmState,
+    r1_dot: &Vector3<f64>,
+    r2_dot: &Vector6,
+    damping: f64,
+) -> TaskSolution {
+    let j1 = object_jacobian(state);
+    let j2 = state.j_rel;
+    let j1_pinv = dls_pinv(&j1, damping);
+    let q1 = j1_pinv * r1_dot;
+    let p1 = CellMatrix::identity() - j1_pinv * j1;
+    let j2_hat = j2 * p1;
+    let q2 = dls_pinv(&j2_hat, damping) * (r2_dot - j2 * q1);
+
+    let mut stacked = TaskJacobian::zeros();
+    stacked.fixed_rows_mut::<3>(0).copy_from(&j1);
+    stacked.fixed_rows_mut::<6>(3).copy_from(&j2);
+    let (null_basis, rank, condition) = null_space(&stacked);
+    TaskSolution {
+        qdot: q1 + q2,
+        null_basis,
+        rank,
+        condition,
+    }
+}
+
+/// Orthonormal basis of the 5 weakest directions of a 9×14 Jacobian, its numerical rank and the
+/// condition number of its 9 strongest. Uses the symmetric eigen-decomposition of JᵀJ (no heap).
+pub fn null_space(j: &TaskJacobian) -> (NullBasis, usize, f64) {
+    let jtj = j.transpose() * j;
+    let eig = SymmetricEigen::new(jtj);
+    let mut order: [usize; CELL_DOF] = std::array::from_fn(|i| i);
+    order.sort_unstable_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let mut basis = NullBasis::zeros();
+    for (c, &i) in order.iter().take(NULL_DIM).enumerate() {
+        basis.set_column(c, &eig.eigenvectors.column(i));
+    }
+    let max = eig.eigenvalues[order[CELL_DOF - 1]].max(0.0);
+    let weakest_task = eig.eigenvalues[order[NULL_DIM]].max(0.0);
+    let tol = max * 1e-12;
+    let rank = order.iter().filter(|&&i| eig.eigenvalues[i] > tol).count();
+    let condition = if weakest_task > 0.0 {
+        (max / weakest_task).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    (basis, rank.min(9), condition)
+}
+
+/// Twist error of a relative pose, `[p_des − p; log(R_des Rᵀ)]`, both in Σ_obj (the CLIK feedback
+/// of the second task).
+pub fn relative_pose_error(
+    desired: &nalgebra::Isometry3<f64>,
+    actual: &nalgebra::Isometry3<f64>,
+) -> Vector6 {
+    crate::ik::pose_error(desired, actual)
+}

@@ -1,0 +1,106 @@
+//! Eq. 4–10: the stiffness Jacobian J_y against finite differences of vec(K_c), and the update law.
+
+mod common;
+
+use approx::assert_relative_eq;
+use cdsim_controller::cds::{NULL_DIM, Y_DIM, stiffness_jacobian, stiffness_update};
+use cdsim_controller::cms::CmsProfile;
+use cdsim_controller::stiffness::cartesian_stiffness;
+use cdsim_controller::stiffness::symvec::sym_vec;
+use cdsim_controller::task_priority::{object_jacobian, prioritized_velocity};
+use cdsim_controller::{CellVector, SymVec};
+use common::{Lcg, cell};
+use nalgebra::Vector3;
+
+#[test]
+fn stiffness_jacobian_matches_finite_differences_of_vec_kc() {
+    let cell = cell();
+    let cms = CmsProfile::default();
+    let mut rng = Lcg(31);
+    for _ in 0..3 {
+        let q = rng.cell();
+        let k_cms = [rng.uniform(200.0, 2000.0), rng.uniform(200.0, 2000.0)];
+        let k_joint = cms.joint_stiffness(&k_cms);
+        let s = cell.state(&q);
+        let k_c = cartesian_stiffness(&s.j_rel, &k_joint, None).unwrap();
+        let tasks = prioritized_velocity(&s, &Vector3::zeros(), &Default::default(), 1e-9);
+        let dj = cell.relative_jacobian_derivatives(&s);
+        let (sa, sb) = (cms.scales_of(0), cms.scales_of(1));
+        let j_y = stiffness_jacobian(&k_c, &s.j_rel, &dj, &k_joint, &tasks.null_basis, [&sa, &sb]);
+        let vec_kc = |q: &CellVector, k: &[f64; 2]| -> SymVec {
+            let s = cell.state(q);
+            sym_vec(&cartesian_stiffness(&s.j_rel, &cms.joint_stiffness(k), None).unwrap())
+        };
+        let h = 1e-6;
+        for i in 0..NULL_DIM {
+            let n: CellVector = tasks.null_basis.column(i).into_owned();
+            let fd = (vec_kc(&(q + n * h), &k_cms) - vec_kc(&(q - n * h), &k_cms)) / (2.0 * h);
+            assert_relative_eq!(
+                j_y.column(i).into_owned(),
+                fd,
+                epsilon = 1e-5 * fd.norm().max(1.0)
+            );
+        }
+        for arm in 0..2 {
+            let hk = 1e-3;
+            let mut kp = k_cms;
+            let mut km = k_cms;
+            kp[arm] += hk;
+            km[arm] -= hk;
+            let fd = (vec_kc(&q, &kp) - vec_kc(&q, &km)) / (2.0 * hk);
+            assert_relative_eq!(
+                j_y.column(NULL_DIM + arm).into_owned(),
+                fd,
+                epsilon = 1e-6 * fd.norm().max(1.0)
+            );
+        }
+    }
+}
+
+#[test]
+fn null_space_basis_is_orthonormal_and_leaves_both_tasks_still() {
+    let cell = cell();
+    let s = cell.state(&Lcg(32).cell());
+    let tasks = prioritized_velocity(&s, &Vector3::zeros(), &Default::default(), 1e-9);
+    let n = tasks.null_basis;
+    assert_relative_eq!(
+        n.transpose() * n,
+        nalgebra::SMatrix::<f64, NULL_DIM, NULL_DIM>::identity(),
+        epsilon = 1e-10
+    );
+    assert!((object_jacobian(&s) * n).amax() < 1e-10);
+    assert!((s.j_rel * n).amax() < 1e-10);
+    assert_eq!(tasks.rank, 9);
+}
+
+#[test]
+fn prioritized_velocity_realises_both_tasks_when_feasible() {
+    let cell = cell();
+    let s = cell.state(&Lcg(33).cell());
+    let r1 = Vector3::new(0.01, -0.02, 0.005);
+    let r2 = nalgebra::Vector6::new(0.01, 0.0, -0.02, 0.05, 0.0, 0.01);
+    let sol = prioritized_velocity(&s, &r1, &r2, 1e-10);
+    assert_relative_eq!(object_jacobian(&s) * sol.qdot, r1, epsilon = 1e-6);
+    assert_relative_eq!(s.j_rel * sol.qdot, r2, epsilon = 1e-6);
+    // The first task uses arm A only: the second cannot be satisfied by disturbing it.
+}
+
+#[test]
+fn stiffness_update_is_the_least_squares_step() {
+    // With full column rank and negligible damping, J_y ẏ is the projection of r onto range(J_y):
+    // the residual is orthogonal to every column.
+    let mut rng = Lcg(34);
+    let j_y = nalgebra::SMatrix::<f64, 21, Y_DIM>::from_fn(|_, c| {
+        rng.uniform(-1.0, 1.0) * 10f64.powi(c as i32 - 3)
+    });
+    let r = SymVec::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+    let (y, _) = stiffness_update(&j_y, &r, &[true; Y_DIM], 1e-14);
+    let residual = r - j_y * y;
+    assert!((j_y.transpose() * residual).amax() < 1e-9 * 1e3);
+    // Inactive columns stay at zero.
+    let mut active = [true; Y_DIM];
+    active[..NULL_DIM].fill(false);
+    let (y, _) = stiffness_update(&j_y, &r, &active, 1e-14);
+    assert!(y.fixed_rows::<NULL_DIM>(0).amax() == 0.0);
+    assert!(y[NULL_DIM] != 0.0);
+}
