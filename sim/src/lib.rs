@@ -1,10 +1,13 @@
 //! # cdsim
 //!
-//! The physics testbed around [`cdsim_controller`]: scenario files, the rapier dual-arm world, the
-//! peg-in-hole scene, sensors, the Rerun recorder and the `cdsim` command line. Conventions (units,
+//! The physics testbed around [`cdsim_controller`]: scenario files, the closed loop, the rapier
+//! dual-arm world, sensors, the Rerun recorder and the `cdsim` command line. Conventions (units,
 //! frame names, twist row order) are those of [`cdsim_controller`].
 
 pub mod inspect;
+pub mod run;
 pub mod scenario;
+pub mod summary;
+pub mod trajectory;
 
 pub use scenario::{Scenario, ScenarioError};

@@ -5,9 +5,11 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use cdsim::inspect::InspectReport;
+use cdsim::run::{KinematicPlant, Run};
 use cdsim::scenario::Scenario;
+use cdsim_controller::controller::Mode;
 use cdsim_controller::{ARM_DOF, ArmVector, CELL_DOF, CellVector, dual_arm, validate};
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
 #[command(
@@ -20,8 +22,46 @@ struct Cli {
     command: Command,
 }
 
+/// Controller mode on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    /// The paper: CMS and CDS together.
+    #[value(name = "cds_cms")]
+    CdsCms,
+    /// Common mode stiffness only (no null-space motion).
+    #[value(name = "cms_only")]
+    CmsOnly,
+    /// Constant joint stiffness.
+    #[value(name = "fixed")]
+    Fixed,
+}
+
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Self {
+        match m {
+            ModeArg::CdsCms => Mode::CdsCms,
+            ModeArg::CmsOnly => Mode::CmsOnly,
+            ModeArg::Fixed => Mode::Fixed,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scenario in closed loop and summarise it.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Integrate the commanded joint velocities exactly instead of simulating physics.
+        #[arg(long)]
+        kinematic: bool,
+        /// Controller mode (overrides the scenario's `controller.mode`).
+        #[arg(long, value_enum)]
+        mode: Option<ModeArg>,
+        /// Write the summary JSON here.
+        #[arg(long)]
+        summary: Option<PathBuf>,
+    },
     /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
     Inspect {
         /// Scenario file (TOML).
@@ -84,9 +124,43 @@ fn inspect(
     Ok(())
 }
 
+fn run(
+    path: PathBuf,
+    kinematic: bool,
+    mode: Option<ModeArg>,
+    summary_path: Option<PathBuf>,
+) -> Result<()> {
+    let scenario = Scenario::load(&path)?;
+    if !kinematic {
+        anyhow::bail!(
+            "{}: the physics plant is not in this build yet; run with --kinematic",
+            path.display()
+        );
+    }
+    let mut run = Run::new(scenario, mode.map(Mode::from))?;
+    let mut plant = KinematicPlant::new(*run.controller.q_ref());
+    let summary = run.execute(&mut plant, |_, _, _| {});
+    if let Some(p) = &summary_path {
+        summary
+            .write(p)
+            .with_context(|| format!("cannot write the summary to {}", p.display()))?;
+    }
+    print!("{summary}");
+    if let Some(e) = &summary.error {
+        anyhow::bail!("{}: {e}", path.display());
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run {
+            scenario,
+            kinematic,
+            mode,
+            summary,
+        } => run(scenario, kinematic, mode, summary),
         Command::Inspect {
             scenario,
             q_a,

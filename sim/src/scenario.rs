@@ -256,9 +256,8 @@ pub struct TaskSpec {
     pub hold: f64,
     /// Duration of the motion from the approach pose to full depth, s.
     pub insertion_time: f64,
-    /// Distance of the peg tip in front of the mouth at the approach pose, m.
-    pub approach_distance: f64,
-    /// Depth of the tip below the mouth at the end, m.
+    /// Depth of the tip below the mouth at the end of the insertion, m (the motion runs along
+    /// −axis from the start pose, so its length is the start's distance to the mouth plus this).
     pub depth: f64,
     /// Sampling rate of the summary's time series, Hz.
     pub sample_rate_hz: f64,
@@ -270,7 +269,6 @@ impl Default for TaskSpec {
             duration: 8.0,
             hold: 4.0,
             insertion_time: 3.0,
-            approach_distance: 0.02,
             depth: 0.04,
             sample_rate_hz: 50.0,
         }
@@ -372,11 +370,16 @@ impl Scenario {
         ] {
             validate::positive(field, &[v])?;
         }
-        for (field, v) in [
-            ("task.hold", t.hold),
-            ("task.approach_distance", t.approach_distance),
-            ("task.depth", t.depth),
-        ] {
+        if t.duration * s.controller.rate_hz > 1e8 {
+            return Err(Error::Invalid {
+                field: "task.duration".into(),
+                message: format!(
+                    "{} s at {} Hz is over 10⁸ control ticks",
+                    t.duration, s.controller.rate_hz
+                ),
+            });
+        }
+        for (field, v) in [("task.hold", t.hold), ("task.depth", t.depth)] {
             validate::finite(field, &[v])?;
             if v < 0.0 {
                 return Err(Error::Invalid {

@@ -1,0 +1,36 @@
+//! One controller tick (kinematics, Eq. 3, task priority Eq. 11–12, Eq. 4–10 stiffness update) at
+//! the start of the shipped hole_z scenario, per mode.
+//!
+//! History (median of criterion's estimate, 2-core CI-class x86_64 VM,
+//! `cargo bench --bench controller_tick -- --warm-up-time 1 --measurement-time 3`):
+//! - 2026-12-13, first version: cds_cms 28.5 µs, cms_only 28.9 µs, fixed 17.4 µs.
+
+use cdsim::run::Run;
+use cdsim_controller::Matrix6;
+use cdsim_controller::controller::{ControlInput, Mode};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+
+fn tick(c: &mut Criterion) {
+    for mode in [Mode::CdsCms, Mode::CmsOnly, Mode::Fixed] {
+        let run = Run::new(cdsim_suite::load("hole_z"), Some(mode)).unwrap();
+        let controller = run.controller.clone();
+        let input = ControlInput {
+            q_measured: *controller.q_ref(),
+            object_position: run.object_position,
+            relative: run.trajectory.sample(0.0),
+            k_desired: run.k_desired,
+            k_desired_rate: Matrix6::zeros(),
+        };
+        c.bench_function(&format!("controller_tick/{}", mode.name()), |b| {
+            // A fresh copy per iteration (untimed), so every tick starts from the same state.
+            b.iter_batched(
+                || controller.clone(),
+                |mut fresh| fresh.tick(&input).unwrap(),
+                BatchSize::SmallInput,
+            )
+        });
+    }
+}
+
+criterion_group!(benches, tick);
+criterion_main!(benches);

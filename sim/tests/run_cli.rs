@@ -1,0 +1,260 @@
+//! `cdsim run --kinematic` end to end: the summary file, mode override, and bad controller input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn assets() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+fn cdsim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args(args)
+        .output()
+        .expect("cdsim runs")
+}
+
+fn shipped(name: &str) -> String {
+    std::fs::read_to_string(assets().join(format!("scenarios/{name}.toml"))).unwrap()
+}
+
+/// Writes an edited scenario beside a copy of the URDF and returns its path.
+fn scenario_with(dir: &Path, edit: impl FnOnce(&mut toml::Table)) -> String {
+    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+    std::fs::create_dir_all(dir.join("urdf")).unwrap();
+    std::fs::copy(
+        assets().join("urdf/kuka_lwr4.urdf"),
+        dir.join("urdf/kuka_lwr4.urdf"),
+    )
+    .unwrap();
+    let mut spec: toml::Table = toml::from_str(&shipped("hole_z")).unwrap();
+    spec.insert("task".into(), toml::Value::Table(toml::Table::new()));
+    spec["task"]
+        .as_table_mut()
+        .unwrap()
+        .insert("duration".into(), toml::Value::Float(0.5));
+    edit(&mut spec);
+    let p = dir.join("scenarios/edited.toml");
+    std::fs::write(&p, toml::to_string(&spec).unwrap()).unwrap();
+    p.display().to_string()
+}
+
+fn fails_with(out: &Output, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "expected failure; stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "panicked: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "stderr lacks `{n}`: {stderr}");
+    }
+}
+
+fn set(spec: &mut toml::Table, table: &str, key: &str, v: toml::Value) {
+    spec.entry(table)
+        .or_insert(toml::Value::Table(toml::Table::new()))
+        .as_table_mut()
+        .unwrap()
+        .insert(key.into(), v);
+}
+
+#[test]
+fn kinematic_run_writes_a_summary_with_the_documented_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |_| {});
+    let summary = dir.path().join("out/s.json");
+    let out = cdsim(&[
+        "run",
+        &p,
+        "--kinematic",
+        "--mode",
+        "cms-only",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    for key in [
+        "scenario",
+        "mode",
+        "duration_s",
+        "e_K_initial",
+        "e_K_final",
+        "e_K_min",
+        "k_cms_final",
+        "q_a_final",
+        "q_b_final",
+        "K_joint_final",
+        "K_c_final",
+        "K_des",
+        "object_position_drift_m",
+        "relative_pose_error_m",
+        "relative_pose_error_rad",
+        "joint_limit_active_fraction",
+        "time_series",
+        "timing",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["mode"], "cms_only");
+    assert_eq!(v["steps"], 500);
+    assert_eq!(v["time_series"]["rate_hz"], 50.0);
+    assert_eq!(v["time_series"]["e_K"].as_array().unwrap().len(), 25);
+    assert_eq!(v["K_des"][2][2], 1000.0);
+}
+
+#[test]
+fn physics_without_a_plant_is_a_clear_error() {
+    let p = assets().join("scenarios/hole_z.toml");
+    fails_with(&cdsim(&["run", p.to_str().unwrap()]), &["--kinematic"]);
+}
+
+#[test]
+fn non_symmetric_desired_stiffness_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        let mut m = vec![vec![0.0; 6]; 6];
+        for (i, row) in m.iter_mut().enumerate() {
+            row[i] = 100.0;
+        }
+        m[0][1] = 5.0;
+        let st = s["stiffness"].as_table_mut().unwrap();
+        st.clear();
+        st.insert("matrix".into(), toml::Value::try_from(m).unwrap());
+    });
+    fails_with(
+        &cdsim(&["run", &p, "--kinematic"]),
+        &["edited.toml", "stiffness", "not symmetric"],
+    );
+}
+
+#[test]
+fn non_positive_definite_desired_stiffness_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        let mut m = vec![vec![0.0; 6]; 6];
+        for (i, row) in m.iter_mut().enumerate() {
+            row[i] = 100.0;
+        }
+        m[0][1] = 200.0;
+        m[1][0] = 200.0;
+        let st = s["stiffness"].as_table_mut().unwrap();
+        st.clear();
+        st.insert("matrix".into(), toml::Value::try_from(m).unwrap());
+    });
+    fails_with(
+        &cdsim(&["run", &p, "--kinematic"]),
+        &["stiffness", "not positive definite"],
+    );
+}
+
+#[test]
+fn nan_gain_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "controller", "k_ps", toml::Value::Float(f64::NAN))
+    });
+    fails_with(
+        &cdsim(&["run", &p, "--kinematic"]),
+        &["controller.k_ps", "not finite"],
+    );
+}
+
+#[test]
+fn non_positive_damping_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "controller", "task_damping", toml::Value::Float(0.0))
+    });
+    fails_with(
+        &cdsim(&["run", &p, "--kinematic"]),
+        &["controller.task_damping", "must be > 0"],
+    );
+}
+
+#[test]
+fn inverted_cms_bounds_are_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(
+            s,
+            "controller",
+            "k_cms_bounds",
+            toml::Value::try_from([500.0, 100.0]).unwrap(),
+        )
+    });
+    fails_with(
+        &cdsim(&["run", &p, "--kinematic"]),
+        &["k_cms_bounds", "min 500 > max 100"],
+    );
+}
+
+#[test]
+fn unstable_gain_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "controller", "k_ps", toml::Value::Float(2500.0))
+    });
+    fails_with(
+        &cdsim(&["run", &p, "--kinematic"]),
+        &["controller.k_ps", "diverges"],
+    );
+}
+
+#[test]
+fn unknown_controller_field_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "controller", "kps", toml::Value::Float(2.0))
+    });
+    fails_with(
+        &cdsim(&["run", &p, "--kinematic"]),
+        &["edited.toml", "unknown field `kps`"],
+    );
+}
+
+#[test]
+fn trajectory_out_of_the_workspace_degrades_with_a_warning() {
+    // A 3 m deep "insertion" cannot be tracked: DLS keeps running, values stay finite, the summary
+    // says so.
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "task", "duration", toml::Value::Float(3.0));
+        set(s, "task", "hold", toml::Value::Float(0.1));
+        set(s, "task", "insertion_time", toml::Value::Float(2.0));
+        set(s, "task", "depth", toml::Value::Float(3.0));
+    });
+    let summary = dir.path().join("s.json");
+    let out = cdsim(&[
+        "run",
+        &p,
+        "--kinematic",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let warnings = v["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("leave the workspace")),
+        "{warnings:?}"
+    );
+    assert!(v["e_K_final"].as_f64().unwrap().is_finite());
+    assert!(
+        v["q_b_final"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|q| q.as_f64().unwrap().is_finite())
+    );
+}
