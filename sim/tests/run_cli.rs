@@ -66,7 +66,7 @@ fn kinematic_run_writes_a_summary_with_the_documented_keys() {
         &p,
         "--kinematic",
         "--mode",
-        "cms-only",
+        "cms_only",
         "--summary",
         summary.to_str().unwrap(),
     ]);
