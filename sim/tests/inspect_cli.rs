@@ -1,18 +1,9 @@
 //! `cdsim inspect` end to end: the shipped scenarios, and bad input as clear errors.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn assets() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets")
-}
-
-fn cdsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cdsim"))
-        .args(args)
-        .output()
-        .expect("cdsim runs")
-}
+mod common;
+use common::{assets, cdsim, fails_with};
 
 fn scenario(name: &str) -> String {
     assets()
@@ -38,15 +29,6 @@ fn temp_scenario(dir: &Path, text: &str) -> String {
 
 fn shipped_text() -> String {
     std::fs::read_to_string(scenario("hole_z")).unwrap()
-}
-
-fn fails_with(out: &Output, needles: &[&str]) {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "expected failure, stderr: {stderr}");
-    assert!(!stderr.contains("panicked"), "panicked: {stderr}");
-    for n in needles {
-        assert!(stderr.contains(n), "stderr lacks `{n}`: {stderr}");
-    }
 }
 
 #[test]

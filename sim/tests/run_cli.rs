@@ -1,18 +1,9 @@
 //! `cdsim run --kinematic` end to end: the summary file, mode override, and bad controller input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn assets() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets")
-}
-
-fn cdsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cdsim"))
-        .args(args)
-        .output()
-        .expect("cdsim runs")
-}
+mod common;
+use common::{assets, cdsim, fails_with};
 
 fn shipped(name: &str) -> String {
     std::fs::read_to_string(assets().join(format!("scenarios/{name}.toml"))).unwrap()
@@ -39,13 +30,17 @@ fn scenario_with(dir: &Path, edit: impl FnOnce(&mut toml::Table)) -> String {
     p.display().to_string()
 }
 
-fn fails_with(out: &Output, needles: &[&str]) {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "expected failure; stderr: {stderr}");
-    assert!(!stderr.contains("panicked"), "panicked: {stderr}");
-    for n in needles {
-        assert!(stderr.contains(n), "stderr lacks `{n}`: {stderr}");
+/// A diagonal 6×6 of 100 with `(0,1) = a01`, `(1,0) = a10`, as `[stiffness] matrix`.
+fn matrix_stiffness(spec: &mut toml::Table, a01: f64, a10: f64) {
+    let mut m = vec![vec![0.0; 6]; 6];
+    for (i, row) in m.iter_mut().enumerate() {
+        row[i] = 100.0;
     }
+    m[0][1] = a01;
+    m[1][0] = a10;
+    let st = spec["stiffness"].as_table_mut().unwrap();
+    st.clear();
+    st.insert("matrix".into(), toml::Value::try_from(m).unwrap());
 }
 
 fn set(spec: &mut toml::Table, table: &str, key: &str, v: toml::Value) {
@@ -115,16 +110,7 @@ fn physics_without_a_plant_is_a_clear_error() {
 #[test]
 fn non_symmetric_desired_stiffness_is_rejected() {
     let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| {
-        let mut m = vec![vec![0.0; 6]; 6];
-        for (i, row) in m.iter_mut().enumerate() {
-            row[i] = 100.0;
-        }
-        m[0][1] = 5.0;
-        let st = s["stiffness"].as_table_mut().unwrap();
-        st.clear();
-        st.insert("matrix".into(), toml::Value::try_from(m).unwrap());
-    });
+    let p = scenario_with(dir.path(), |s| matrix_stiffness(s, 5.0, 0.0));
     fails_with(
         &cdsim(&["run", &p, "--kinematic"]),
         &["edited.toml", "stiffness", "not symmetric"],
@@ -134,17 +120,7 @@ fn non_symmetric_desired_stiffness_is_rejected() {
 #[test]
 fn non_positive_definite_desired_stiffness_is_rejected() {
     let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| {
-        let mut m = vec![vec![0.0; 6]; 6];
-        for (i, row) in m.iter_mut().enumerate() {
-            row[i] = 100.0;
-        }
-        m[0][1] = 200.0;
-        m[1][0] = 200.0;
-        let st = s["stiffness"].as_table_mut().unwrap();
-        st.clear();
-        st.insert("matrix".into(), toml::Value::try_from(m).unwrap());
-    });
+    let p = scenario_with(dir.path(), |s| matrix_stiffness(s, 200.0, 200.0));
     fails_with(
         &cdsim(&["run", &p, "--kinematic"]),
         &["stiffness", "not positive definite"],
