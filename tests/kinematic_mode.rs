@@ -8,7 +8,7 @@ use cdsim_controller::controller::Mode;
 fn run(name: &str, mode: Mode) -> Summary {
     let mut run = Run::new(cdsim_suite::load(name), Some(mode)).unwrap();
     let mut plant = KinematicPlant::new(*run.controller.q_ref());
-    let s = run.execute(&mut plant, |_, _, _| {});
+    let s = run.execute(&mut plant, |_, _, _, _| {});
     assert!(s.error.is_none(), "{name}: {:?}", s.error);
     s
 }

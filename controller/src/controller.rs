@@ -78,7 +78,7 @@ impl Default for ControllerConfig {
             stiffness_damping: 1e-6,
             object_gain: 20.0,
             relative_gain: 20.0,
-            max_joint_speed: 1.0,
+            max_joint_speed: 0.5,
             limit_margin: 0.2,
             limit_gain: 0.5,
             cms: CmsProfile::default(),

@@ -5,6 +5,7 @@
 //! frame names, twist row order) are those of [`cdsim_controller`].
 
 pub mod inspect;
+pub mod physics;
 pub mod run;
 pub mod scenario;
 pub mod summary;

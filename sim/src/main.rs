@@ -62,6 +62,18 @@ enum Command {
         #[arg(long)]
         summary: Option<PathBuf>,
     },
+    /// Measure the realised relative stiffness in the physics and compare it with Eq. 3.
+    ProbeStiffness {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Freeze the controller's commands at this time of the run (s); the peg must be out of
+        /// contact then.
+        #[arg(long, default_value_t = 0.0)]
+        at_time: f64,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
     Inspect {
         /// Scenario file (TOML).
@@ -131,15 +143,28 @@ fn run(
     summary_path: Option<PathBuf>,
 ) -> Result<()> {
     let scenario = Scenario::load(&path)?;
-    if !kinematic {
-        anyhow::bail!(
-            "{}: the physics plant is not in this build yet; run with --kinematic",
-            path.display()
-        );
-    }
     let mut run = Run::new(scenario, mode.map(Mode::from))?;
-    let mut plant = KinematicPlant::new(*run.controller.q_ref());
-    let summary = run.execute(&mut plant, |_, _, _| {});
+    let summary = if kinematic {
+        let mut plant = KinematicPlant::new(*run.controller.q_ref());
+        run.execute(&mut plant, |_, _, _, _| {})
+    } else {
+        let steps = run.steps;
+        let bar = indicatif::ProgressBar::new(steps);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {msg}").expect("static template"),
+        );
+        let started = std::time::Instant::now();
+        let summary = cdsim::physics::simulate(&mut run, |step, t, _, _| {
+            if step % 100 == 0 {
+                bar.set_position(step);
+                let wall = started.elapsed().as_secs_f64().max(1e-9);
+                bar.set_message(format!("t = {t:.2} s, {:.2}× real time", t / wall));
+            }
+        })
+        .with_context(|| format!("{}: cannot build the physics world", path.display()))?;
+        bar.finish_and_clear();
+        summary
+    };
     if let Some(p) = &summary_path {
         summary
             .write(p)
@@ -152,6 +177,36 @@ fn run(
     Ok(())
 }
 
+fn probe(path: PathBuf, at_time: f64, json: bool) -> Result<()> {
+    let scenario = Scenario::load(&path)?;
+    let r = cdsim::physics::probe::probe_stiffness(&scenario, at_time, &Default::default())?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(());
+    }
+    let show = |name: &str, m: &[Vec<f64>]| {
+        println!("{name}:");
+        for row in m {
+            println!(
+                "  {}",
+                row.iter().map(|v| format!("{v:>10.2}")).collect::<String>()
+            );
+        }
+    };
+    println!(
+        "{} at t = {} s (rows/cols [x y z rx ry rz] of Σ_obj)",
+        r.scenario, r.at_time_s
+    );
+    show("K_meas (physics)", &r.k_meas);
+    show("K_c (Eq. 3)", &r.k_c);
+    println!(
+        "‖K_meas − K_c‖_F / ‖K_c‖_F = {:.2} %   (asymmetry of K_meas {:.2} %)",
+        100.0 * r.relative_error,
+        100.0 * r.asymmetry
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -161,6 +216,11 @@ fn main() -> ExitCode {
             mode,
             summary,
         } => run(scenario, kinematic, mode, summary),
+        Command::ProbeStiffness {
+            scenario,
+            at_time,
+            json,
+        } => probe(scenario, at_time, json),
         Command::Inspect {
             scenario,
             q_a,

@@ -75,7 +75,7 @@ impl Run {
         let k_desired = scenario
             .k_desired()
             .map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
-        let q0 = scenario.q_init();
+        let q0 = scenario.start_configuration(&cell)?;
         let state = cell.state(&q0);
         let axis = nalgebra::Vector3::ith(scenario.spec.object.hole_axis.index(), 1.0);
         let trajectory = InsertionTrajectory::new(state.t_obj_tool, axis, &scenario.spec.task);
@@ -95,10 +95,10 @@ impl Run {
 
     /// Runs the loop on `plant`; `on_tick` sees every tick (for recording and progress). Stops
     /// early on a controller or plant error, which the summary then reports.
-    pub fn execute(
+    pub fn execute<P: Plant>(
         &mut self,
-        plant: &mut dyn Plant,
-        mut on_tick: impl FnMut(u64, f64, &ControlOutput),
+        plant: &mut P,
+        mut on_tick: impl FnMut(u64, f64, &ControlOutput, &P),
     ) -> Summary {
         let cfg = *self.controller.config();
         let rate_hz = 1.0 / cfg.dt;
@@ -130,11 +130,11 @@ impl Run {
                 }
             };
             metrics.tick(t, &out);
-            on_tick(step, t, &out);
             if let Err(e) = plant.advance(&out, cfg.dt) {
                 error = Some(format!("{} plant at t = {t:.4} s: {e}", plant.name()));
                 break;
             }
+            on_tick(step, t, &out, plant);
         }
         let wall = started.elapsed().as_secs_f64();
         let last = self.final_state();

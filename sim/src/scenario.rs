@@ -35,7 +35,7 @@ use cdsim_controller::validate;
 use cdsim_controller::{
     ARM_DOF, ArmVector, CellVector, DualArmCell, Error, Matrix6, SerialChain, Vector6, dual_arm,
 };
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Errors of loading and checking a scenario; each names the file and, where it can, the field.
@@ -178,6 +178,12 @@ pub struct ScenarioSpec {
     pub stiffness: StiffnessSpec,
     #[serde(default)]
     pub task: TaskSpec,
+    #[serde(default)]
+    pub physics: crate::physics::world::PhysicsSpec,
+    #[serde(default)]
+    pub peg: crate::physics::scene::PegSpec,
+    #[serde(default)]
+    pub hole: crate::physics::scene::HoleSpec,
 }
 
 /// `[controller]`: mode, rate, gains and the CMS profile. Every field has a tested default.
@@ -261,6 +267,11 @@ pub struct TaskSpec {
     pub depth: f64,
     /// Sampling rate of the summary's time series, Hz.
     pub sample_rate_hz: f64,
+    /// Start offset of the peg tip from the hole axis, m, along the two axes of Σ_obj after the
+    /// hole axis in cyclic order (hole along z: [x, y]).
+    pub misalignment_offset: [f64; 2],
+    /// Start tilt of the peg about those two axes, rad.
+    pub misalignment_tilt: [f64; 2],
 }
 
 impl Default for TaskSpec {
@@ -271,6 +282,8 @@ impl Default for TaskSpec {
             insertion_time: 3.0,
             depth: 0.04,
             sample_rate_hz: 50.0,
+            misalignment_offset: [0.0, 0.0],
+            misalignment_tilt: [0.0, 0.0],
         }
     }
 }
@@ -362,6 +375,19 @@ impl Scenario {
         s.tool.flange_to_tool.check("tool.flange_to_tool")?;
         self.controller_config()?;
         self.k_desired()?;
+        s.physics.check()?;
+        validate::finite("peg", &[s.peg.diameter, s.peg.length, s.peg.density])?;
+        validate::finite(
+            "hole",
+            &[
+                s.hole.clearance,
+                s.hole.depth,
+                s.hole.block_width,
+                s.hole.bottom,
+                s.hole.chamfer,
+                s.hole.density,
+            ],
+        )?;
         let t = &s.task;
         for (field, v) in [
             ("task.duration", t.duration),
@@ -495,6 +521,49 @@ impl Scenario {
             &ArmVector::from_column_slice(&self.spec.arm_a.q_init),
             &ArmVector::from_column_slice(&self.spec.arm_b.q_init),
         )
+    }
+
+    /// The start configuration: `q_init` with arm B moved (by IK) so that the peg starts at the
+    /// approach pose displaced by `task.misalignment_offset` and tilted by `misalignment_tilt`.
+    pub fn start_configuration(&self, cell: &DualArmCell) -> Result<CellVector, ScenarioError> {
+        let q = self.q_init();
+        let t = &self.spec.task;
+        if t.misalignment_offset == [0.0; 2] && t.misalignment_tilt == [0.0; 2] {
+            return Ok(q);
+        }
+        let a = self.spec.object.hole_axis.index();
+        let (u, v) = (
+            Vector3::ith((a + 1) % 3, 1.0),
+            Vector3::ith((a + 2) % 3, 1.0),
+        );
+        let state = cell.state(&q);
+        let aligned = state.t_obj_tool;
+        let tilt = UnitQuaternion::from_scaled_axis(
+            u * t.misalignment_tilt[0] + v * t.misalignment_tilt[1],
+        );
+        let offset = u * t.misalignment_offset[0] + v * t.misalignment_offset[1];
+        // Tilt about the tip, then shift: both expressed in Σ_obj.
+        let target_obj_tool = Isometry3::from_parts(
+            Translation3::from(aligned.translation.vector + offset),
+            tilt * aligned.rotation,
+        );
+        let t_world_tool = state.t_world_obj * target_obj_tool;
+        let t_base_flange =
+            cell.t_world_base_b.inverse() * t_world_tool * cell.t_flange_tool.inverse();
+        let (_, qb0) = dual_arm::split(&q);
+        let qb = cdsim_controller::ik::solve(
+            &cell.arm_b,
+            &t_base_flange,
+            &qb0,
+            &qb0,
+            &Default::default(),
+            "arm B at the misaligned approach pose (task.misalignment_*)",
+        )
+        .map_err(|source| ScenarioError::Field {
+            path: self.path.clone(),
+            source,
+        })?;
+        Ok(dual_arm::join(&dual_arm::split(&q).0, &qb))
     }
 
     /// The initial joint stiffness of both arms (diagonal of K_J).

@@ -70,6 +70,9 @@ pub struct Summary {
     /// Set when the run stopped early; the summary then covers the run up to that point.
     pub error: Option<String>,
     pub time_series: TimeSeries,
+    /// Insertion and contact metrics (physics plant only).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<crate::physics::metrics::InsertionSummary>,
     pub timing: Timing,
 }
 
@@ -125,6 +128,47 @@ impl fmt::Display for Summary {
             "object drift (max)",
             format!("{:.4} mm", 1e3 * self.object_position_drift_m),
         )?;
+        if let Some(p) = &self.physics {
+            row(
+                f,
+                "insertion",
+                format!(
+                    "{} — depth {:.2} mm (max {:.2} mm), time {}",
+                    if p.success { "success" } else { "FAILED" },
+                    1e3 * p.insertion_depth_m,
+                    1e3 * p.max_insertion_depth_m,
+                    p.time_to_insert_s
+                        .map_or("—".into(), |t| format!("{t:.3} s"))
+                ),
+            )?;
+            row(
+                f,
+                "peak force total/lat/axial",
+                format!(
+                    "{:.2} / {:.2} / {:.2} N (mean {:.2} N, impulse {:.3} N·s)",
+                    p.peak_contact_force_n,
+                    p.peak_lateral_force_n,
+                    p.peak_axial_force_n,
+                    p.mean_contact_force_n,
+                    p.contact_impulse_ns
+                ),
+            )?;
+            row(
+                f,
+                "peak F/T",
+                format!("{:.2} N, {:.3} N·m", p.peak_ft_force_n, p.peak_ft_torque_nm),
+            )?;
+            row(
+                f,
+                "object displacement (sim)",
+                format!("{:.4} mm", 1e3 * p.object_displacement_m),
+            )?;
+            row(
+                f,
+                "joint deflection (max)",
+                format!("{:.4} mrad", 1e3 * p.max_joint_deflection_rad),
+            )?;
+        }
         row(
             f,
             "relative pose error (max)",
@@ -330,6 +374,7 @@ pub fn build(
         warnings: m.warnings.clone(),
         error,
         time_series: m.series.clone(),
+        physics: None,
         timing: Timing {
             wall_time_s,
             real_time_factor: if wall_time_s > 0.0 {

@@ -102,12 +102,6 @@ fn kinematic_run_writes_a_summary_with_the_documented_keys() {
 }
 
 #[test]
-fn physics_without_a_plant_is_a_clear_error() {
-    let p = assets().join("scenarios/hole_z.toml");
-    fails_with(&cdsim(&["run", p.to_str().unwrap()]), &["--kinematic"]);
-}
-
-#[test]
 fn non_symmetric_desired_stiffness_is_rejected() {
     let dir = tempfile::tempdir().unwrap();
     let p = scenario_with(dir.path(), |s| matrix_stiffness(s, 5.0, 0.0));
@@ -233,4 +227,49 @@ fn trajectory_out_of_the_workspace_degrades_with_a_warning() {
             .iter()
             .all(|q| q.as_f64().unwrap().is_finite())
     );
+}
+
+#[test]
+fn deliberately_unstable_damping_ends_with_a_divergence_error_and_a_valid_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "physics", "damping_ratio", toml::Value::Float(-2.0));
+        set(s, "task", "duration", toml::Value::Float(3.0));
+    });
+    let summary = dir.path().join("s.json");
+    let out = cdsim(&["run", &p, "--summary", summary.to_str().unwrap()]);
+    fails_with(&out, &["diverged", "t = "]);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert!(v["error"].as_str().unwrap().contains("diverged"));
+    assert!(v["steps"].as_u64().unwrap() < 3000);
+}
+
+#[test]
+fn zero_clearance_is_rejected_before_the_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "hole", "clearance", toml::Value::Float(0.0))
+    });
+    fails_with(&cdsim(&["run", &p]), &["hole.clearance", "cannot fit"]);
+}
+
+#[test]
+fn start_pose_in_collision_is_rejected() {
+    // A tool frame 20 mm off the peg axis and 40 mm longer puts the peg into the block's wall.
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        let t = s["tool"].as_table_mut().unwrap();
+        let mut pose = toml::Table::new();
+        pose.insert(
+            "xyz".into(),
+            toml::Value::try_from([0.02, 0.0, 0.136]).unwrap(),
+        );
+        pose.insert(
+            "rpy".into(),
+            toml::Value::try_from([0.0, 0.0, 0.0]).unwrap(),
+        );
+        t.insert("flange_to_tool".into(), toml::Value::Table(pose));
+    });
+    fails_with(&cdsim(&["run", &p]), &["start pose is in collision"]);
 }

@@ -1,0 +1,179 @@
+//! `cdsim probe-stiffness`: the physical check of Eq. 3. With the controller's commands frozen,
+//! equal and opposite wrenches are applied between the object and the tool in the simulation,
+//! the arms settle, and the realised 6×6 stiffness is fitted from the relative displacement.
+
+use cdsim_controller::stiffness::cartesian_stiffness;
+use cdsim_controller::{CellVector, Matrix6, Vector6};
+use nalgebra::{Isometry3, Vector3};
+use rapier3d::prelude::{Real, Vector};
+use serde::Serialize;
+
+use super::world::CellWorld;
+use crate::run::{KinematicPlant, Run};
+use crate::scenario::Scenario;
+
+/// Probe magnitudes and timing.
+#[derive(Clone, Copy, Debug)]
+pub struct ProbeOptions {
+    /// Force of each translational probe (N).
+    pub force: f64,
+    /// Torque of each rotational probe (N·m).
+    pub torque: f64,
+    /// Time given to the arms to settle (s).
+    pub settle_s: f64,
+    /// Final part of it over which the displacement is averaged (s).
+    pub average_s: f64,
+}
+
+impl Default for ProbeOptions {
+    fn default() -> Self {
+        Self {
+            force: 1.0,
+            torque: 0.05,
+            settle_s: 1.0,
+            average_s: 0.2,
+        }
+    }
+}
+
+/// What the probe found.
+#[derive(Clone, Debug, Serialize)]
+pub struct ProbeResult {
+    pub scenario: String,
+    /// Time of the run at which the commands were frozen (s).
+    pub at_time_s: f64,
+    /// The frozen joint reference and stiffness.
+    pub q: Vec<f64>,
+    #[serde(rename = "K_joint")]
+    pub k_joint: Vec<f64>,
+    /// The fitted stiffness, Σ_obj, rows.
+    #[serde(rename = "K_meas")]
+    pub k_meas: Vec<Vec<f64>>,
+    /// Eq. 3 at the same state.
+    #[serde(rename = "K_c")]
+    pub k_c: Vec<Vec<f64>>,
+    /// ‖K_meas − K_c‖_F / ‖K_c‖_F.
+    pub relative_error: f64,
+    /// Largest asymmetry of K_meas relative to its norm.
+    pub asymmetry: f64,
+}
+
+/// Relative displacement of the tool in Σ_obj between two relative poses, `[Δp; log(R R₀ᵀ)]`.
+fn relative_displacement(now: &Isometry3<f64>, rest: &Isometry3<f64>) -> Vector6 {
+    let dp = now.translation.vector - rest.translation.vector;
+    let dr = (now.rotation * rest.rotation.inverse()).scaled_axis();
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+}
+
+fn to_vec(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x as Real, v.y as Real, v.z as Real)
+}
+
+/// Runs the scenario's controller (kinematically) to `at_time`, freezes q and K_J, and probes.
+pub fn probe_stiffness(
+    scenario: &Scenario,
+    at_time: f64,
+    opts: &ProbeOptions,
+) -> anyhow::Result<ProbeResult> {
+    let path = scenario.path.display().to_string();
+    let mut run = Run::new(scenario.clone(), None)?;
+    let dt = run.controller.config().dt;
+    if at_time.is_nan() || at_time < 0.0 || at_time > scenario.spec.task.duration {
+        anyhow::bail!(
+            "{path}: --at-time {at_time} s is outside the run [0, {}] s",
+            scenario.spec.task.duration
+        );
+    }
+    run.steps = (at_time / dt).round() as u64;
+    let mut plant = KinematicPlant::new(*run.controller.q_ref());
+    let summary = run.execute(&mut plant, |_, _, _, _| {});
+    if let Some(e) = summary.error {
+        anyhow::bail!("{path}: the run stopped before {at_time} s: {e}");
+    }
+    let q: CellVector = *run.controller.q_ref();
+    let k = run.controller.k_joint();
+    let cell = run.controller.cell().clone();
+    let state = cell.state(&q);
+    let axis = Vector3::ith(scenario.spec.object.hole_axis.index(), 1.0);
+    let depth = -state.t_obj_tool.translation.vector.dot(&axis);
+    if depth > -0.002 {
+        anyhow::bail!(
+            "{path}: at t = {at_time} s the peg tip is {:.1} mm from the mouth: the probe needs it out of contact (use a time in the hold phase)",
+            -1e3 * depth
+        );
+    }
+    let k_c = cartesian_stiffness(&state.j_rel, &k, None)?;
+
+    let steps = (opts.settle_s / dt).round() as usize;
+    let avg_from = steps - (opts.average_s / dt).round().max(1.0) as usize;
+    let mut displacement = [[Vector6::zeros(); 2]; 6];
+    for (axis_i, pair) in displacement.iter_mut().enumerate() {
+        for (sign_i, slot) in pair.iter_mut().enumerate() {
+            let sign = if sign_i == 0 { 1.0 } else { -1.0 };
+            let s = &scenario.spec;
+            let mut world = CellWorld::new(
+                &scenario.urdf_path(),
+                &cell,
+                &q,
+                &s.physics,
+                &s.peg,
+                &s.hole,
+                s.object.hole_axis.index(),
+            )?;
+            world.set_impedance(&q, &k);
+            let (obj0, tool0) = world.object_and_tool();
+            let rest = obj0.inverse() * tool0;
+            let mut w = Vector6::zeros();
+            w[axis_i] = sign * if axis_i < 3 { opts.force } else { opts.torque };
+            let f_world = obj0.rotation * Vector3::new(w[0], w[1], w[2]);
+            let tau_world = obj0.rotation * Vector3::new(w[3], w[4], w[5]);
+            let p_tool = tool0.translation.vector;
+            {
+                let bodies = &mut world.world.bodies;
+                let (a, b) = (world.arms[0].flange, world.arms[1].flange);
+                bodies[b].add_force_at_point(to_vec(&f_world), to_vec(&p_tool), true);
+                bodies[b].add_torque(to_vec(&tau_world), true);
+                bodies[a].add_force_at_point(to_vec(&-f_world), to_vec(&p_tool), true);
+                bodies[a].add_torque(to_vec(&-tau_world), true);
+            }
+            let mut sum = Vector6::zeros();
+            for step in 0..steps {
+                world.set_impedance(&q, &k);
+                world.advance(dt).map_err(|e| {
+                    anyhow::anyhow!(
+                        "{path}: probe {axis_i}{}: {e}",
+                        if sign > 0.0 { '+' } else { '-' }
+                    )
+                })?;
+                if step >= avg_from {
+                    let (obj, tool) = world.object_and_tool();
+                    sum += relative_displacement(&(obj.inverse() * tool), &rest);
+                }
+            }
+            *slot = sum / (steps - avg_from) as f64;
+        }
+    }
+    // Central difference of the ± probes: first order in the load, K_g effects cancel.
+    let mut x = Matrix6::zeros();
+    let mut f = Matrix6::zeros();
+    for j in 0..6 {
+        x.set_column(j, &((displacement[j][0] - displacement[j][1]) * 0.5));
+        f[(j, j)] = if j < 3 { opts.force } else { opts.torque };
+    }
+    let x_inv = x
+        .try_inverse()
+        .ok_or_else(|| anyhow::anyhow!("{path}: the probe displacements are singular"))?;
+    let k_meas = f * x_inv;
+    let relative_error = (k_meas - k_c).norm() / k_c.norm();
+    let asymmetry = (k_meas - k_meas.transpose()).norm() / k_meas.norm();
+    Ok(ProbeResult {
+        scenario: scenario.spec.name.clone(),
+        at_time_s: at_time,
+        q: q.iter().copied().collect(),
+        k_joint: k.iter().copied().collect(),
+        k_meas: crate::inspect::rows(&k_meas),
+        k_c: crate::inspect::rows(&k_c),
+        relative_error,
+        asymmetry,
+    })
+}

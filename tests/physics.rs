@@ -1,0 +1,144 @@
+//! The rapier cell against the controller's own model: the same kinematics, gravity compensated,
+//! the stiffness Eq. 3 claims, the contact force the springs predict, and the insertion itself.
+
+use cdsim::physics::{self, CellWorld};
+use cdsim::run::Run;
+use cdsim_controller::controller::Mode;
+use cdsim_controller::stiffness::cartesian_stiffness;
+use nalgebra::Vector3;
+
+fn world(name: &str) -> (cdsim::Scenario, CellWorld) {
+    let s = cdsim_suite::load(name);
+    let cell = s.cell().unwrap();
+    let w = CellWorld::new(
+        &s.urdf_path(),
+        &cell,
+        &s.q_init(),
+        &s.spec.physics,
+        &s.spec.peg,
+        &s.spec.hole,
+        s.spec.object.hole_axis.index(),
+    )
+    .unwrap();
+    (s, w)
+}
+
+#[test]
+fn rapier_flange_poses_match_the_controller_kinematics() {
+    for (name, _) in cdsim_suite::SHIPPED {
+        let (s, w) = world(name);
+        let cell = s.cell().unwrap();
+        let state = cell.state(&s.q_init());
+        assert!(
+            (w.joint_angles() - s.q_init()).amax() < 1e-6,
+            "{name}: joint angles"
+        );
+        let (obj, tool) = w.object_and_tool();
+        let d_obj = (obj.translation.vector - state.t_world_obj.translation.vector).norm();
+        let d_tool = (tool.translation.vector - state.t_world_tool.translation.vector).norm();
+        let r_obj = (obj.rotation.inverse() * state.t_world_obj.rotation).angle();
+        assert!(
+            d_obj < 1e-5 && d_tool < 1e-5 && r_obj < 1e-5,
+            "{name}: {d_obj} {d_tool} {r_obj}"
+        );
+    }
+}
+
+#[test]
+fn gravity_compensated_arms_hold_their_posture() {
+    // Without compensation joint 2 alone would sag by ~0.05 rad at these stiffnesses.
+    let (s, mut w) = world("hole_z");
+    let q0 = s.q_init();
+    for _ in 0..500 {
+        w.set_impedance(&q0, &s.joint_stiffness());
+        w.advance(1e-3).unwrap();
+    }
+    let dq = (w.joint_angles() - q0).amax();
+    assert!(dq < 1e-5, "sagged by {dq} rad");
+}
+
+#[test]
+fn probed_stiffness_matches_eq3_within_5_percent() {
+    for (name, _) in cdsim_suite::SHIPPED {
+        let s = cdsim_suite::load(name);
+        let r = physics::probe::probe_stiffness(&s, 0.0, &Default::default()).unwrap();
+        assert!(
+            r.relative_error < 0.05,
+            "{name}: {:.2} %",
+            100.0 * r.relative_error
+        );
+    }
+}
+
+#[test]
+fn peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
+    // Command the tip 3 mm below the bottom of the hole, aligned, with constant K_J: at rest the
+    // F/T force on the peg must be K_c Δx (Δx = simulated − commanded relative pose), pushing the
+    // peg out of the hole (+axis).
+    let mut s = cdsim_suite::load("hole_z");
+    s.spec.task.depth = s.spec.hole.depth + 0.003;
+    s.spec.task.misalignment_offset = [0.0; 2];
+    s.spec.task.misalignment_tilt = [0.0; 2];
+    s.spec.task.duration = 8.0;
+    let mut run = Run::new(s, Some(Mode::Fixed)).unwrap();
+    let cell = run.controller.cell().clone();
+    let k = run.controller.k_joint();
+    let mut measured = Vector3::zeros();
+    let mut predicted = Vector3::zeros();
+    let mut n = 0.0;
+    let steps = run.steps;
+    let summary = physics::simulate(&mut run, |step, _, out, p| {
+        if step + 200 < steps {
+            return;
+        }
+        let (obj, tool) = p.world.object_and_tool();
+        let sim_rel = obj.inverse() * tool;
+        let cmd = cell.state(&out.q_cmd);
+        let dp = sim_rel.translation.vector - cmd.t_obj_tool.translation.vector;
+        let dr = (sim_rel.rotation * cmd.t_obj_tool.rotation.inverse()).scaled_axis();
+        let dx = nalgebra::Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
+        let k_c = cartesian_stiffness(&cmd.j_rel, &k, None).unwrap();
+        predicted += (k_c * dx).fixed_rows::<3>(0).into_owned();
+        measured += sim_rel.rotation * p.last_wrench.force;
+        n += 1.0;
+    })
+    .unwrap();
+    assert!(summary.error.is_none(), "{:?}", summary.error);
+    let (measured, predicted) = (measured / n, predicted / n);
+    assert!(
+        measured.z > 3.0,
+        "the bottom pushes the peg out: {measured:?}"
+    );
+    assert!(
+        (measured - predicted).norm() < 0.1 * predicted.norm() + 0.1,
+        "F/T {measured:?} vs K_c Δx {predicted:?}"
+    );
+}
+
+#[test]
+fn shipped_scenarios_insert_with_bounded_forces_and_the_object_held() {
+    for (name, _) in cdsim_suite::SHIPPED {
+        let mut run = Run::new(cdsim_suite::load(name), None).unwrap();
+        let summary = physics::simulate(&mut run, |_, _, _, _| {}).unwrap();
+        assert!(summary.error.is_none(), "{name}: {:?}", summary.error);
+        let p = summary.physics.as_ref().unwrap();
+        assert!(p.success, "{name}: depth {:.4} m", p.max_insertion_depth_m);
+        assert!(
+            p.first_contact_s.is_some(),
+            "{name}: the misaligned peg never touched the hole"
+        );
+        for f in [
+            p.peak_contact_force_n,
+            p.peak_ft_force_n,
+            p.peak_lateral_force_n,
+        ] {
+            // The LWR carries 7 kg: contact forces stay well below that scale.
+            assert!(f.is_finite() && f < 70.0, "{name}: {f} N");
+        }
+        assert!(
+            p.object_displacement_m < 1e-3,
+            "{name}: object moved {:.2} mm",
+            1e3 * p.object_displacement_m
+        );
+    }
+}
