@@ -6,6 +6,7 @@
 
 pub mod inspect;
 pub mod physics;
+pub mod record;
 pub mod run;
 pub mod scenario;
 pub mod summary;

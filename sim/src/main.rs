@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use cdsim::inspect::InspectReport;
+use cdsim::record::{Recorder, RecorderOptions, SceneState};
 use cdsim::run::{KinematicPlant, Run};
 use cdsim::scenario::Scenario;
 use cdsim_controller::controller::Mode;
@@ -61,6 +62,18 @@ enum Command {
         /// Write the summary JSON here.
         #[arg(long)]
         summary: Option<PathBuf>,
+        /// Write the Rerun recording here (default: next to the summary, else out/<name>.rrd).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Do not record.
+        #[arg(long, conflicts_with = "out")]
+        no_record: bool,
+        /// Recording rate of poses, ellipsoids and metrics (Hz).
+        #[arg(long, default_value_t = 100.0)]
+        record_rate: f64,
+        /// Record contacts and forces at every control tick.
+        #[arg(long)]
+        record_forces_every_step: bool,
     },
     /// Measure the realised relative stiffness in the physics and compare it with Eq. 3.
     ProbeStiffness {
@@ -136,17 +149,59 @@ fn inspect(
     Ok(())
 }
 
+/// Recording options of `cdsim run`.
+struct RecordArgs {
+    out: Option<PathBuf>,
+    no_record: bool,
+    rate: f64,
+    forces_every_step: bool,
+}
+
 fn run(
     path: PathBuf,
     kinematic: bool,
     mode: Option<ModeArg>,
     summary_path: Option<PathBuf>,
+    rec: RecordArgs,
 ) -> Result<()> {
     let scenario = Scenario::load(&path)?;
     let mut run = Run::new(scenario, mode.map(Mode::from))?;
+    let rrd = (!rec.no_record).then(|| {
+        rec.out.clone().unwrap_or_else(|| match &summary_path {
+            Some(s) => s.with_extension("rrd"),
+            None => PathBuf::from("out").join(format!("{}.rrd", run.scenario.spec.name)),
+        })
+    });
+    if !(rec.rate > 0.0 && rec.rate.is_finite()) {
+        anyhow::bail!("--record-rate must be > 0, got {}", rec.rate);
+    }
+    let mut recorder = match &rrd {
+        None => None,
+        Some(p) => Some(Recorder::create(
+            p,
+            &run.scenario,
+            1.0 / run.controller.config().dt,
+            run.k_desired,
+            RecorderOptions {
+                rate_hz: rec.rate,
+                forces_every_step: rec.forces_every_step,
+                ..Default::default()
+            },
+        )?),
+    };
     let summary = if kinematic {
         let mut plant = KinematicPlant::new(*run.controller.q_ref());
-        run.execute(&mut plant, |_, _, _, _| {})
+        let cell = run.controller.cell().clone();
+        run.execute(&mut plant, |step, t, out, _| {
+            if let Some(r) = recorder.as_mut().filter(|r| r.wants(step)) {
+                let _ = r.tick(
+                    step,
+                    t,
+                    out,
+                    &SceneState::from_kinematics(&cell, &out.q_cmd),
+                );
+            }
+        })
     } else {
         let steps = run.steps;
         let bar = indicatif::ProgressBar::new(steps);
@@ -154,23 +209,49 @@ fn run(
             indicatif::ProgressStyle::with_template("{bar:40} {msg}").expect("static template"),
         );
         let started = std::time::Instant::now();
-        let summary = cdsim::physics::simulate(&mut run, |step, t, _, _| {
+        let summary = cdsim::physics::simulate(&mut run, |step, t, out, p| {
             if step % 100 == 0 {
                 bar.set_position(step);
                 let wall = started.elapsed().as_secs_f64().max(1e-9);
                 bar.set_message(format!("t = {t:.2} s, {:.2}× real time", t / wall));
+            }
+            if let Some(r) = recorder.as_mut().filter(|r| r.wants(step)) {
+                let _ = r.tick(step, t, out, &SceneState::from_physics(p));
             }
         })
         .with_context(|| format!("{}: cannot build the physics world", path.display()))?;
         bar.finish_and_clear();
         summary
     };
+    if let Some(mut r) = recorder {
+        let (step, t) = (summary.steps, summary.duration_s);
+        let last = run.final_state();
+        let s = run.controller.cell().state(&last.q);
+        r.final_state(
+            step,
+            t,
+            last.e_k,
+            &last.k_c,
+            &s.t_world_obj,
+            &s.t_world_tool,
+        )?;
+        for w in &summary.warnings {
+            r.event(step, t, "WARN", w);
+        }
+        if let Some(e) = &summary.error {
+            r.event(step, t, "ERROR", e);
+        }
+        r.finish()?;
+    }
     if let Some(p) = &summary_path {
         summary
             .write(p)
             .with_context(|| format!("cannot write the summary to {}", p.display()))?;
     }
     print!("{summary}");
+    if let Some(p) = &rrd {
+        println!("  {:<28} {}", "recording", p.display());
+    }
     if let Some(e) = &summary.error {
         anyhow::bail!("{}: {e}", path.display());
     }
@@ -215,7 +296,22 @@ fn main() -> ExitCode {
             kinematic,
             mode,
             summary,
-        } => run(scenario, kinematic, mode, summary),
+            out,
+            no_record,
+            record_rate,
+            record_forces_every_step,
+        } => run(
+            scenario,
+            kinematic,
+            mode,
+            summary,
+            RecordArgs {
+                out,
+                no_record,
+                rate: record_rate,
+                forces_every_step: record_forces_every_step,
+            },
+        ),
         Command::ProbeStiffness {
             scenario,
             at_time,

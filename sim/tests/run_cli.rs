@@ -251,7 +251,10 @@ fn zero_clearance_is_rejected_before_the_simulation() {
     let p = scenario_with(dir.path(), |s| {
         set(s, "hole", "clearance", toml::Value::Float(0.0))
     });
-    fails_with(&cdsim(&["run", &p]), &["hole.clearance", "cannot fit"]);
+    fails_with(
+        &cdsim(&["run", &p, "--no-record"]),
+        &["hole.clearance", "cannot fit"],
+    );
 }
 
 #[test]
@@ -271,5 +274,8 @@ fn start_pose_in_collision_is_rejected() {
         );
         t.insert("flange_to_tool".into(), toml::Value::Table(pose));
     });
-    fails_with(&cdsim(&["run", &p]), &["start pose is in collision"]);
+    fails_with(
+        &cdsim(&["run", &p, "--no-record"]),
+        &["start pose is in collision"],
+    );
 }

@@ -1,0 +1,79 @@
+//! The physics: one control tick of the world in contact, and whole closed-loop seconds with and
+//! without the Rerun recorder (its overhead must stay ≤ 20 % at the default 100 Hz).
+//!
+//! History (median, 2-core CI-class x86_64 VM,
+//! `cargo bench --bench closed_loop -- --warm-up-time 1 --measurement-time 10`):
+//! - 2026-12-13, first version: physics_tick_in_contact 0.93 ms; closed_loop_4s physics 0.90 s,
+//!   physics+record_100Hz 1.06 s (+17 %, recorder creation and final flush included).
+
+use cdsim::physics::{self, CellWorld};
+use cdsim::record::{Recorder, RecorderOptions, SceneState};
+use cdsim::run::Run;
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+
+/// The first 4 s of the hole_z scenario: the hold phase, CDS at work.
+fn hold_phase() -> Run {
+    let mut s = cdsim_suite::load("hole_z");
+    s.spec.task.duration = 4.0;
+    Run::new(s, None).unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    // A world pressed into the hole's bottom: contacts active every step.
+    let mut s = cdsim_suite::load("hole_z");
+    s.spec.task.depth = s.spec.hole.depth + 0.003;
+    s.spec.task.misalignment_offset = [0.0; 2];
+    s.spec.task.misalignment_tilt = [0.0; 2];
+    let mut run = Run::new(s, None).unwrap();
+    let mut plant = physics::plant_for(&run).unwrap();
+    run.execute(&mut plant, |_, _, _, _| {});
+    let q = *run.controller.q_ref();
+    let k = run.controller.k_joint();
+    let world: &mut CellWorld = &mut plant.world;
+    c.bench_function("physics_tick_in_contact (4 substeps)", |b| {
+        b.iter(|| {
+            world.set_impedance(&q, &k);
+            world.advance(1e-3).unwrap()
+        })
+    });
+
+    let mut g = c.benchmark_group("closed_loop_4s");
+    g.sample_size(10);
+    g.bench_function("physics", |b| {
+        b.iter_batched(
+            hold_phase,
+            |mut run| physics::simulate(&mut run, |_, _, _, _| {}).unwrap(),
+            BatchSize::PerIteration,
+        )
+    });
+    let dir = tempfile::tempdir().unwrap();
+    g.bench_function("physics+record_100Hz", |b| {
+        b.iter_batched(
+            hold_phase,
+            |mut run| {
+                let mut rec = Recorder::create(
+                    &dir.path().join("bench.rrd"),
+                    &run.scenario,
+                    1000.0,
+                    run.k_desired,
+                    RecorderOptions::default(),
+                )
+                .unwrap();
+                let s = physics::simulate(&mut run, |step, t, out, p| {
+                    if rec.wants(step) {
+                        rec.tick(step, t, out, &SceneState::from_physics(p))
+                            .unwrap();
+                    }
+                })
+                .unwrap();
+                rec.finish().unwrap();
+                s
+            },
+            BatchSize::PerIteration,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

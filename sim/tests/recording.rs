@@ -1,0 +1,184 @@
+//! The `.rrd` a run writes, read back with rerun's own decoder.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+mod common;
+use common::{assets, cdsim, fails_with};
+
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+
+/// Every chunk of the recording store (not the blueprint).
+fn chunks(path: &Path) -> Vec<Chunk> {
+    let reader = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut out = Vec::new();
+    for msg in DecoderApp::decode_lazy(reader) {
+        if let LogMsg::ArrowMsg(store, arrow) = msg.expect("decodable")
+            && store.is_recording()
+        {
+            out.push(Chunk::from_arrow_msg(&arrow).unwrap());
+        }
+    }
+    out
+}
+
+/// (step, values) rows of one component of one entity, sorted by step.
+fn rows_f64(
+    chunks: &[Chunk],
+    entity: &str,
+    component: rerun::ComponentDescriptor,
+) -> Vec<(i64, Vec<f64>)> {
+    let mut rows = Vec::new();
+    for c in chunks
+        .iter()
+        .filter(|c| c.entity_path().to_string() == format!("/{entity}"))
+    {
+        let Some(steps) = c.timelines().get(&"step".into()) else {
+            continue;
+        };
+        let steps: Vec<i64> = steps.times_raw().to_vec();
+        for (s, v) in steps.iter().zip(c.iter_slices::<f64>(component.component)) {
+            rows.push((*s, v.to_vec()));
+        }
+    }
+    rows.sort_by_key(|r| r.0);
+    rows
+}
+
+#[test]
+fn physics_run_recording_holds_the_scene_and_matches_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = dir.path().join("hole_z.json");
+    let scenario = assets().join("scenarios/hole_z.toml");
+    let out = cdsim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rrd = dir.path().join("hole_z.rrd");
+    let chunks = chunks(&rrd);
+    let entities: BTreeSet<String> = chunks.iter().map(|c| c.entity_path().to_string()).collect();
+    for e in [
+        "/world/arm_a/lwr_link_4",
+        "/world/arm_b/lwr_flange",
+        "/world/arm_a/lwr_link_1/geom_0",
+        "/world/object/block",
+        "/world/tool/peg",
+        "/world/stiffness/desired",
+        "/world/stiffness/realised",
+        "/world/contacts",
+        "/world/ft",
+        "/ellipses/xy/desired",
+        "/ellipses/yz/realised",
+        "/ellipses/xz/realised/alpha_max",
+        "/metrics/e_K",
+        "/metrics/k_cms1",
+        "/metrics/depth_m",
+        "/metrics/q/arm_a",
+        "/metrics/k_joint/arm_b",
+        "/forces/ft/force",
+        "/forces/lateral_n",
+        "/events",
+    ] {
+        assert!(entities.contains(e), "missing {e}; have {entities:?}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let e_k = rows_f64(&chunks, "metrics/e_K", rerun::Scalars::descriptor_scalars());
+    let (last_step, last) = e_k.last().unwrap();
+    assert_eq!(*last_step, v["steps"].as_i64().unwrap());
+    assert!(
+        (last[0] - v["e_K_final"].as_f64().unwrap()).abs() < 1e-12,
+        "{last:?} vs {}",
+        v["e_K_final"]
+    );
+
+    // The realised ellipsoid at that step: semi-axes = eigenvalues of K_c_final's translational
+    // block × 1e-4 m per N/m.
+    let k: Vec<Vec<f64>> = serde_json::from_value(v["K_c_final"].clone()).unwrap();
+    let kt = nalgebra::Matrix3::from_fn(|i, j| k[i][j]);
+    let mut eig: Vec<f64> = kt
+        .symmetric_eigenvalues()
+        .iter()
+        .map(|e| e * 1e-4)
+        .collect();
+    eig.sort_by(f64::total_cmp);
+    let mut half: Option<(i64, Vec<f64>)> = None;
+    for c in chunks
+        .iter()
+        .filter(|c| c.entity_path().to_string() == "/world/stiffness/realised")
+    {
+        let Some(steps) = c.timelines().get(&"step".into()) else {
+            continue;
+        };
+        for (s, h) in steps
+            .times_raw()
+            .iter()
+            .zip(c.iter_slices::<[f32; 3]>(rerun::Ellipsoids3D::descriptor_half_sizes().component))
+        {
+            if half.as_ref().is_none_or(|(hs, _)| s > hs) {
+                half = Some((*s, h[0].iter().map(|x| *x as f64).collect()));
+            }
+        }
+    }
+    let (step, mut half) = half.unwrap();
+    assert_eq!(step, *last_step);
+    half.sort_by(f64::total_cmp);
+    for (h, e) in half.iter().zip(&eig) {
+        assert!((h - e).abs() < 1e-6 * e.max(1e-3), "{half:?} vs {eig:?}");
+    }
+    let size = std::fs::metadata(&rrd).unwrap().len();
+    assert!(size < 20_000_000, "recording is {size} bytes");
+}
+
+#[test]
+fn diverged_run_leaves_a_decodable_recording_with_the_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(assets().join("scenarios/hole_z.toml"))
+        .unwrap()
+        .replace("damping_ratio = 0.7", "damping_ratio = -2.0")
+        .replace("../urdf/", &format!("{}/urdf/", assets().display()));
+    let p = dir.path().join("unstable.toml");
+    std::fs::write(&p, text).unwrap();
+    let rrd = dir.path().join("u.rrd");
+    let out = cdsim(&["run", p.to_str().unwrap(), "--out", rrd.to_str().unwrap()]);
+    fails_with(&out, &["diverged"]);
+    let chunks = chunks(&rrd);
+    let mut texts = BTreeMap::new();
+    for c in chunks
+        .iter()
+        .filter(|c| c.entity_path().to_string() == "/events")
+    {
+        for t in c.iter_slices::<String>(rerun::TextLog::descriptor_text().component) {
+            for s in t {
+                texts.insert(s.to_string(), ());
+            }
+        }
+    }
+    assert!(texts.keys().any(|t| t.contains("diverged")), "{texts:?}");
+    assert!(
+        chunks
+            .iter()
+            .any(|c| c.entity_path().to_string() == "/metrics/e_K")
+    );
+}
+
+#[test]
+fn unwritable_recording_path_fails_before_the_simulation() {
+    let scenario = assets().join("scenarios/hole_z.toml");
+    let out = cdsim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        "/proc/cdsim/x.rrd",
+    ]);
+    fails_with(&out, &["/proc/cdsim"]);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("wall time"));
+}
