@@ -218,8 +218,98 @@ impl PoseBuffer {
     }
 }
 
+/// Rows of one entity's shapes: a batch of `lengths[i]` items per row.
+struct Rows<T> {
+    steps: Vec<i64>,
+    times: Vec<f64>,
+    items: Vec<T>,
+    lengths: Vec<usize>,
+}
+
+impl<T> Default for Rows<T> {
+    fn default() -> Self {
+        Self {
+            steps: Vec::new(),
+            times: Vec::new(),
+            items: Vec::new(),
+            lengths: Vec::new(),
+        }
+    }
+}
+
+impl<T> Rows<T> {
+    fn push(&mut self, now: (u64, f64), items: impl IntoIterator<Item = T>) {
+        let before = self.items.len();
+        self.items.extend(items);
+        self.steps.push(now.0 as i64);
+        self.times.push(now.1);
+        self.lengths.push(self.items.len() - before);
+    }
+
+    fn take_index(&mut self) -> Option<([rerun::TimeColumn; 2], Vec<usize>, Vec<T>)> {
+        if self.steps.is_empty() {
+            return None;
+        }
+        let r = std::mem::take(self);
+        Some((
+            [
+                rerun::TimeColumn::new_sequence("step", r.steps),
+                rerun::TimeColumn::new_duration_secs("sim_time", r.times),
+            ],
+            r.lengths,
+            r.items,
+        ))
+    }
+}
+
+/// The per-tick shapes, buffered as columns like the scalars.
+#[derive(Default)]
+struct ShapeBuffers {
+    /// (entity, centre, half sizes, rotation) of the two ellipsoids.
+    ellipsoids:
+        std::collections::BTreeMap<&'static str, Rows<([f32; 3], [f32; 3], rerun::Quaternion)>>,
+    /// Realised plane ellipses, one strip per row.
+    strips: std::collections::BTreeMap<String, Rows<Vec<[f32; 2]>>>,
+    /// Arrows (origin, vector): contacts and the F/T force.
+    arrows: std::collections::BTreeMap<&'static str, Rows<([f32; 3], [f32; 3])>>,
+}
+
+impl ShapeBuffers {
+    fn flush(&mut self, rec: &RecordingStream) -> anyhow::Result<()> {
+        for (path, rows) in self.ellipsoids.iter_mut() {
+            if let Some((index, lengths, items)) = rows.take_index() {
+                let cols = rerun::Ellipsoids3D::update_fields()
+                    .with_centers(items.iter().map(|i| i.0))
+                    .with_half_sizes(items.iter().map(|i| i.1))
+                    .with_quaternions(items.iter().map(|i| i.2))
+                    .columns(lengths)?;
+                rec.send_columns(*path, index, cols)?;
+            }
+        }
+        for (path, rows) in self.strips.iter_mut() {
+            if let Some((index, lengths, items)) = rows.take_index() {
+                let cols = rerun::LineStrips2D::update_fields()
+                    .with_strips(items)
+                    .columns(lengths)?;
+                rec.send_columns(path.as_str(), index, cols)?;
+            }
+        }
+        for (path, rows) in self.arrows.iter_mut() {
+            if let Some((index, lengths, items)) = rows.take_index() {
+                let cols = rerun::Arrows3D::update_fields()
+                    .with_origins(items.iter().map(|i| i.0))
+                    .with_vectors(items.iter().map(|i| i.1))
+                    .columns(lengths)?;
+                rec.send_columns(*path, index, cols)?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Writes one run's recording.
 pub struct Recorder {
+    shapes: ShapeBuffers,
     rec: RecordingStream,
     series: SeriesBuffer,
     poses: PoseBuffer,
@@ -345,10 +435,34 @@ impl Recorder {
                 .with_translations([[0.0, 0.0, (-peg.length + r) as f32]])
                 .with_colors([[120, 120, 140, 255]]),
         )?;
+        // Colours are static; the shapes themselves are sent as columns.
+        rec.log_static(
+            "world/stiffness/desired",
+            &rerun::Ellipsoids3D::update_fields().with_colors([RED]),
+        )?;
+        rec.log_static(
+            "world/stiffness/realised",
+            &rerun::Ellipsoids3D::update_fields().with_colors([DARK]),
+        )?;
+        for plane in Plane::ALL {
+            rec.log_static(
+                format!("ellipses/{}/realised", plane.name()),
+                &rerun::LineStrips2D::update_fields().with_colors([DARK]),
+            )?;
+        }
+        rec.log_static(
+            "world/contacts",
+            &rerun::Arrows3D::update_fields().with_colors([[255, 140, 0, 255]]),
+        )?;
+        rec.log_static(
+            "world/ft",
+            &rerun::Arrows3D::update_fields().with_colors([[0, 150, 255, 255]]),
+        )?;
         let every = (control_rate_hz / opts.rate_hz).round().max(1.0) as u64;
         Ok(Self {
             rec,
             series: SeriesBuffer::default(),
+            shapes: ShapeBuffers::default(),
             poses: PoseBuffer::default(),
             now: (0, 0.0),
             opts,
@@ -442,12 +556,19 @@ impl Recorder {
             let planes_too = name == "realised" || first;
             let kt: Matrix3<f64> = k.fixed_view::<3, 3>(0, 0).into_owned();
             let (half, r) = ellipsoid_axes(&kt, self.opts.ellipsoid_scale);
-            rec.log(
-                format!("world/stiffness/{name}"),
-                &rerun::Ellipsoids3D::from_centers_and_half_sizes([v3(&centre)], [v3(&half)])
-                    .with_quaternions([quat(&(scene.t_world_obj.rotation * r))])
-                    .with_colors([color]),
-            )?;
+            let path = if name == "desired" {
+                "world/stiffness/desired"
+            } else {
+                "world/stiffness/realised"
+            };
+            self.shapes.ellipsoids.entry(path).or_default().push(
+                self.now,
+                [(
+                    v3(&centre),
+                    v3(&half),
+                    quat(&(scene.t_world_obj.rotation * r)),
+                )],
+            );
             for plane in Plane::ALL.into_iter().filter(|_| planes_too) {
                 let e = plane_ellipse(k, plane);
                 let base = format!("ellipses/{}/{name}", plane.name());
@@ -476,10 +597,22 @@ impl Recorder {
                 } else {
                     vec![pts]
                 };
-                rec.log(
-                    base.as_str(),
-                    &rerun::LineStrips2D::new(strips).with_colors([color]),
-                )?;
+                if name == "desired" {
+                    rec.log(
+                        base.as_str(),
+                        &rerun::LineStrips2D::new(strips).with_colors([color]),
+                    )?;
+                } else {
+                    match self.shapes.strips.get_mut(&base) {
+                        Some(rows) => rows.push(self.now, strips),
+                        None => self
+                            .shapes
+                            .strips
+                            .entry(base.clone())
+                            .or_default()
+                            .push(self.now, strips),
+                    }
+                }
                 self.scalar(&format!("{base}/alpha_max"), e.alpha_max)?;
                 self.scalar(&format!("{base}/alpha_min"), e.alpha_min)?;
                 self.scalar(&format!("{base}/phi"), e.phi)?;
@@ -514,20 +647,20 @@ impl Recorder {
         self.scalar("metrics/depth_m", tip.depth)?;
         let s = self.opts.force_scale;
         let c = &plant.last_contacts;
-        self.rec.log(
-            "world/contacts",
-            &rerun::Arrows3D::from_vectors(c.iter().map(|c| v3(&(c.force * s))))
-                .with_origins(c.iter().map(|c| v3(&c.point)))
-                .with_colors([[255, 140, 0, 255]]),
-        )?;
+        self.shapes
+            .arrows
+            .entry("world/contacts")
+            .or_default()
+            .push(
+                self.now,
+                c.iter().map(|c| (v3(&c.point), v3(&(c.force * s)))),
+            );
         let wr = &plant.last_wrench;
         let sensor = crate::physics::sensor::sensor_pose(w);
-        self.rec.log(
-            "world/ft",
-            &rerun::Arrows3D::from_vectors([v3(&(wr.force_world * s))])
-                .with_origins([v3(&sensor.translation.vector)])
-                .with_colors([[0, 150, 255, 255]]),
-        )?;
+        self.shapes.arrows.entry("world/ft").or_default().push(
+            self.now,
+            [(v3(&sensor.translation.vector), v3(&(wr.force_world * s)))],
+        );
         self.scalars("forces/ft/force", wr.force.as_slice());
         self.scalars("forces/ft/torque", wr.torque.as_slice());
         let axis = w.object_and_tool().0.rotation * Vector3::ith(w.hole_axis, 1.0);
@@ -586,6 +719,7 @@ impl Recorder {
     pub fn flush(&mut self) -> anyhow::Result<()> {
         self.series.flush(&self.rec)?;
         self.poses.flush(&self.rec)?;
+        self.shapes.flush(&self.rec)?;
         Ok(())
     }
 
