@@ -262,16 +262,21 @@ impl<T> Rows<T> {
     }
 }
 
+/// One ellipsoid: centre, half sizes, rotation.
+type EllipsoidRow = ([f32; 3], [f32; 3], rerun::Quaternion);
+/// One arrow: origin, vector.
+type ArrowRow = ([f32; 3], [f32; 3]);
+type ByPath<T> = std::collections::BTreeMap<&'static str, Rows<T>>;
+
 /// The per-tick shapes, buffered as columns like the scalars.
 #[derive(Default)]
 struct ShapeBuffers {
     /// (entity, centre, half sizes, rotation) of the two ellipsoids.
-    ellipsoids:
-        std::collections::BTreeMap<&'static str, Rows<([f32; 3], [f32; 3], rerun::Quaternion)>>,
+    ellipsoids: ByPath<EllipsoidRow>,
     /// Realised plane ellipses, one strip per row.
     strips: std::collections::BTreeMap<String, Rows<Vec<[f32; 2]>>>,
     /// Arrows (origin, vector): contacts and the F/T force.
-    arrows: std::collections::BTreeMap<&'static str, Rows<([f32; 3], [f32; 3])>>,
+    arrows: ByPath<ArrowRow>,
 }
 
 impl ShapeBuffers {
