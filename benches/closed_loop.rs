@@ -5,6 +5,8 @@
 //! `cargo bench --bench closed_loop -- --warm-up-time 1 --measurement-time 10`):
 //! - 2026-12-13, first version: physics_tick_in_contact 0.93 ms; closed_loop_4s physics 0.90 s,
 //!   physics+record_100Hz 1.06 s (+17 %, recorder creation and final flush included).
+//! - 2026-12-13, shapes sent as columns: physics_tick_in_contact 0.92 ms; closed_loop_4s physics
+//!   1.030 s, physics+record_100Hz 1.070 s (+3.9 %).
 
 use cdsim::physics::{self, CellWorld};
 use cdsim::record::{Recorder, RecorderOptions, SceneState};
