@@ -4,6 +4,7 @@
 //! dual-arm world, sensors, the Rerun recorder and the `cdsim` command line. Conventions (units,
 //! frame names, twist row order) are those of [`cdsim_controller`].
 
+pub mod baseline;
 pub mod inspect;
 pub mod physics;
 pub mod record;

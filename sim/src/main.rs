@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
+use cdsim::baseline;
 use cdsim::inspect::InspectReport;
 use cdsim::record::{Recorder, RecorderOptions, SceneState};
 use cdsim::run::{KinematicPlant, Run};
@@ -86,6 +87,30 @@ enum Command {
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Rewrite the contact-force baselines of scenarios from fresh physics runs.
+    Bless {
+        /// Scenario files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Modes to bless (default: all three).
+        #[arg(long, value_enum)]
+        mode: Vec<ModeArg>,
+    },
+    /// Compare fresh physics runs with their baselines; exit ≠ 0 on any difference past tolerance.
+    Check {
+        /// Scenario files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Modes to check (default: every mode in the baseline).
+        #[arg(long, value_enum)]
+        mode: Vec<ModeArg>,
+    },
+    /// The paper's claim made physical: cds_cms vs cms_only vs fixed (same trace) as a table.
+    Compare {
+        /// Scenario files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
     },
     /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
     Inspect {
@@ -258,6 +283,140 @@ fn run(
     Ok(())
 }
 
+const ALL_MODES: [Mode; 3] = [Mode::CdsCms, Mode::CmsOnly, Mode::Fixed];
+
+fn mode_from_name(name: &str) -> Option<Mode> {
+    ALL_MODES.into_iter().find(|m| m.name() == name)
+}
+
+fn bless(paths: Vec<PathBuf>, modes: Vec<ModeArg>) -> Result<()> {
+    let modes: Vec<Mode> = if modes.is_empty() {
+        ALL_MODES.to_vec()
+    } else {
+        modes.into_iter().map(Mode::from).collect()
+    };
+    for path in paths {
+        let scenario = Scenario::load(&path)?;
+        let name = scenario.spec.name.clone();
+        let file = baseline::baseline_path(&path, &name);
+        let old = baseline::load(&file, &path.display().to_string()).ok();
+        let mut new = baseline::BaselineFile {
+            format: baseline::FORMAT,
+            scenario: name.clone(),
+            rapier_version: rapier3d::VERSION.into(),
+            settings: serde_json::to_value(&scenario.spec)?,
+            modes: old.as_ref().map(|o| o.modes.clone()).unwrap_or_default(),
+        };
+        for &mode in &modes {
+            let summary = baseline::run_physics(&scenario, mode)?;
+            let entry = baseline::mode_baseline(&summary);
+            match old.as_ref().and_then(|o| o.modes.get(mode.name())) {
+                Some(prev) => {
+                    let rows = baseline::compare(mode, prev, &summary);
+                    let changed: Vec<_> = rows
+                        .into_iter()
+                        .filter(|r| r.now.to_bits() != r.baseline.to_bits())
+                        .collect();
+                    if changed.is_empty() {
+                        println!("{name} {}: unchanged", mode.name());
+                    } else {
+                        println!("{name} {}: changed", mode.name());
+                        print!("{}", baseline::table(&changed));
+                    }
+                }
+                None => println!("{name} {}: new baseline", mode.name()),
+            }
+            new.modes.insert(mode.name().into(), entry);
+        }
+        if let Some(dir) = file.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        std::fs::write(&file, serde_json::to_string_pretty(&new)? + "\n")
+            .with_context(|| format!("cannot write {}", file.display()))?;
+        println!("wrote {}", file.display());
+    }
+    Ok(())
+}
+
+fn check(paths: Vec<PathBuf>, modes: Vec<ModeArg>) -> Result<()> {
+    let mut failed = Vec::new();
+    for path in paths {
+        let scenario = Scenario::load(&path)?;
+        let name = scenario.spec.name.clone();
+        let file = baseline::baseline_path(&path, &name);
+        let base = baseline::load(&file, &path.display().to_string())?;
+        let wanted: Vec<Mode> = if modes.is_empty() {
+            base.modes
+                .keys()
+                .filter_map(|k| mode_from_name(k))
+                .collect()
+        } else {
+            modes.iter().map(|m| Mode::from(*m)).collect()
+        };
+        for mode in wanted {
+            let entry = base.modes.get(mode.name()).ok_or_else(|| {
+                baseline::BaselineError::MissingMode {
+                    path: file.clone(),
+                    scenario: path.display().to_string(),
+                    mode: mode.name().into(),
+                }
+            })?;
+            let summary = baseline::run_physics(&scenario, mode)?;
+            let rows = baseline::compare(mode, entry, &summary);
+            let bad = rows.iter().filter(|r| !r.pass).count();
+            println!(
+                "{name} {}: {}",
+                mode.name(),
+                if bad == 0 {
+                    "ok".to_string()
+                } else {
+                    format!("{bad} metric(s) past tolerance")
+                }
+            );
+            if bad > 0 {
+                print!("{}", baseline::table(&rows));
+                failed.push(format!("{name} {}", mode.name()));
+            }
+        }
+    }
+    if !failed.is_empty() {
+        anyhow::bail!("contact-force regression in {}", failed.join(", "));
+    }
+    Ok(())
+}
+
+fn compare(paths: Vec<PathBuf>) -> Result<()> {
+    println!(
+        "| scenario | mode | e_K final | success | time to insert (s) | peak lateral force (N) |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for path in paths {
+        let scenario = Scenario::load(&path)?;
+        let runs = [
+            ("cds_cms", scenario.clone(), Mode::CdsCms),
+            ("cms_only", scenario.clone(), Mode::CmsOnly),
+            (
+                "fixed (same trace)",
+                baseline::same_trace_fixed(&scenario)?,
+                Mode::Fixed,
+            ),
+        ];
+        for (label, s, mode) in runs {
+            let r = baseline::run_physics(&s, mode)?;
+            let p = r.physics.clone().unwrap_or_default();
+            println!(
+                "| {} | {label} | {:.1} % | {} | {} | {:.2} |",
+                scenario.spec.name,
+                100.0 * r.e_k_final,
+                if p.success { "yes" } else { "no" },
+                p.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
+                p.peak_lateral_force_n
+            );
+        }
+    }
+    Ok(())
+}
+
 fn probe(path: PathBuf, at_time: f64, json: bool) -> Result<()> {
     let scenario = Scenario::load(&path)?;
     let r = cdsim::physics::probe::probe_stiffness(&scenario, at_time, &Default::default())?;
@@ -312,6 +471,9 @@ fn main() -> ExitCode {
                 forces_every_step: record_forces_every_step,
             },
         ),
+        Command::Bless { scenarios, mode } => bless(scenarios, mode),
+        Command::Check { scenarios, mode } => check(scenarios, mode),
+        Command::Compare { scenarios } => compare(scenarios),
         Command::ProbeStiffness {
             scenario,
             at_time,

@@ -1,0 +1,120 @@
+//! Contact-force regression: the shipped scenarios against assets/baselines, a deliberate physical
+//! change caught, bit-identical reruns, and baseline files that cannot be trusted refused.
+
+use cdsim::baseline::{self, BaselineError};
+use cdsim_controller::controller::Mode;
+
+fn check_scenario(name: &str) {
+    let s = cdsim_suite::load(name);
+    let file = baseline::baseline_path(&s.path, name);
+    let base = baseline::load(&file, name).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(base.modes.len(), 3, "{name}: every mode has a baseline");
+    for (mode_name, entry) in &base.modes {
+        let mode = [Mode::CdsCms, Mode::CmsOnly, Mode::Fixed]
+            .into_iter()
+            .find(|m| m.name() == mode_name)
+            .unwrap();
+        let now = baseline::run_physics(&s, mode).unwrap();
+        let rows = baseline::compare(mode, entry, &now);
+        assert!(
+            rows.iter().all(|r| r.pass),
+            "{name}:\n{}",
+            baseline::table(&rows)
+        );
+    }
+}
+
+#[test]
+fn hole_x_matches_its_baseline() {
+    check_scenario("hole_x");
+}
+
+#[test]
+fn hole_y_matches_its_baseline() {
+    check_scenario("hole_y");
+}
+
+#[test]
+fn hole_z_matches_its_baseline() {
+    check_scenario("hole_z");
+}
+
+#[test]
+fn doubled_friction_fails_the_check() {
+    let mut s = cdsim_suite::load("hole_z");
+    let base = baseline::load(&baseline::baseline_path(&s.path, "hole_z"), "hole_z").unwrap();
+    s.spec.physics.friction *= 2.0;
+    let now = baseline::run_physics(&s, Mode::CdsCms).unwrap();
+    let rows = baseline::compare(Mode::CdsCms, &base.modes["cds_cms"], &now);
+    let failed: Vec<_> = rows
+        .iter()
+        .filter(|r| !r.pass)
+        .map(|r| r.metric.as_str())
+        .collect();
+    assert!(
+        failed.contains(&"peak_axial_force_n"),
+        "the check missed friction ×2: {failed:?}"
+    );
+}
+
+#[test]
+fn same_scenario_twice_gives_bit_identical_physics_summaries() {
+    let s = cdsim_suite::load("hole_y");
+    let strip = |mut v: serde_json::Value| {
+        v.as_object_mut().unwrap().remove("timing");
+        v
+    };
+    let a = strip(serde_json::to_value(baseline::run_physics(&s, Mode::CdsCms).unwrap()).unwrap());
+    let b = strip(serde_json::to_value(baseline::run_physics(&s, Mode::CdsCms).unwrap()).unwrap());
+    assert_eq!(a, b);
+}
+
+#[test]
+fn untrustworthy_baselines_say_how_to_rebless() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = baseline::load(&dir.path().join("none.json"), "x.toml").unwrap_err();
+    assert!(matches!(missing, BaselineError::Missing { .. }));
+    assert!(
+        missing.to_string().contains("cdsim bless x.toml"),
+        "{missing}"
+    );
+
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{ \"format\": 1, ").unwrap();
+    let e = baseline::load(&bad, "x.toml").unwrap_err();
+    assert!(
+        matches!(e, BaselineError::Malformed { .. }) && e.to_string().contains("re-bless"),
+        "{e}"
+    );
+
+    let shipped = cdsim_suite::assets().join("baselines/hole_z.json");
+    let text = std::fs::read_to_string(shipped)
+        .unwrap()
+        .replacen(rapier3d_version(), "0.35.0", 1);
+    let other = dir.path().join("other.json");
+    std::fs::write(&other, text).unwrap();
+    let e = baseline::load(&other, "x.toml").unwrap_err();
+    assert!(matches!(e, BaselineError::OtherRapier { .. }), "{e}");
+    assert!(
+        e.to_string().contains("rapier 0.35.0") && e.to_string().contains("re-bless"),
+        "{e}"
+    );
+}
+
+fn rapier3d_version() -> &'static str {
+    // The version the baselines record is the locked one.
+    let lock = include_str!("../Cargo.lock");
+    let at = lock.find("name = \"rapier3d\"\nversion = \"").unwrap()
+        + "name = \"rapier3d\"\nversion = \"".len();
+    let v = &lock[at..at + lock[at..].find('"').unwrap()];
+    Box::leak(v.to_owned().into_boxed_str())
+}
+
+#[test]
+fn baselines_record_the_locked_rapier_version() {
+    for (name, _) in cdsim_suite::SHIPPED {
+        let s = cdsim_suite::load(name);
+        let base = baseline::load(&baseline::baseline_path(&s.path, name), name).unwrap();
+        assert_eq!(base.rapier_version, rapier3d_version());
+    }
+}
