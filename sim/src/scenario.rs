@@ -288,41 +288,16 @@ impl Default for TaskSpec {
     }
 }
 
-fn prefix_field(e: Error, prefix: &str) -> Error {
-    match e {
-        Error::Invalid { field, message } => Error::Invalid {
-            field: format!("{prefix}{field}"),
-            message,
-        },
-        Error::WrongLength {
-            field,
-            expected,
-            found,
-        } => Error::WrongLength {
-            field: format!("{prefix}{field}"),
-            expected,
-            found,
-        },
-        Error::NonPositive {
-            field,
-            index,
-            value,
-        } => Error::NonPositive {
-            field: format!("{prefix}{field}"),
-            index,
-            value,
-        },
-        Error::NonFinite {
-            field,
-            index,
-            value,
-        } => Error::NonFinite {
-            field: format!("{prefix}{field}"),
-            index,
-            value,
-        },
-        other => other,
+/// Names a field by its table: `k_scales_a` → `controller.k_scales_a`.
+fn prefix_field(mut e: Error, prefix: &str) -> Error {
+    if let Error::Invalid { field, .. }
+    | Error::WrongLength { field, .. }
+    | Error::NonPositive { field, .. }
+    | Error::NonFinite { field, .. } = &mut e
+    {
+        field.insert_str(0, prefix);
     }
+    e
 }
 
 /// A loaded and checked scenario.

@@ -1,5 +1,9 @@
 //! Shared helpers for the cross-crate integration tests in `tests/` and the benches in `benches/`.
 
+/// The README, whose Rust examples run as doctests.
+#[doc = include_str!("../../README.md")]
+pub mod readme {}
+
 use std::path::PathBuf;
 
 use cdsim::Scenario;
