@@ -19,7 +19,8 @@ pub struct InsertionSummary {
     pub time_to_insert_s: Option<f64>,
     /// First time the peg touched anything (s).
     pub first_contact_s: Option<f64>,
-    /// Largest total contact force on the peg (N).
+    /// Largest total contact force on the peg (N), on its 10 ms moving average (as the other
+    /// peaks below).
     pub peak_contact_force_n: f64,
     /// Largest component of it perpendicular to the hole axis (N).
     pub peak_lateral_force_n: f64,
@@ -50,7 +51,14 @@ pub struct InsertionMetrics {
     dt: f64,
     contact_ticks: u64,
     force_sum: f64,
+    /// The last ticks' world force, F/T force and F/T torque, for the filtered peaks.
+    window: std::collections::VecDeque<[Vector3<f64>; 3]>,
+    window_len: usize,
 }
+
+/// Window of the moving average the peak forces are taken on (s). Single-tick peaks are chaotic:
+/// float-level perturbations moved them by ±25 %; a 10 ms average is what a filtered F/T shows.
+pub const PEAK_FILTER_S: f64 = 0.010;
 
 /// Where the peg tip is relative to the hole.
 #[derive(Clone, Copy, Debug)]
@@ -85,6 +93,8 @@ impl InsertionMetrics {
             dt,
             contact_ticks: 0,
             force_sum: 0.0,
+            window: std::collections::VecDeque::new(),
+            window_len: ((PEAK_FILTER_S / dt).round() as usize).max(1),
         }
     }
 
@@ -111,8 +121,23 @@ impl InsertionMetrics {
             .object_displacement_m
             .max((obj.translation.vector - self.object_start).norm());
         s.max_joint_deflection_rad = s.max_joint_deflection_rad.max(deflection);
-        s.peak_ft_force_n = s.peak_ft_force_n.max(wrench.force.norm());
-        s.peak_ft_torque_nm = s.peak_ft_torque_nm.max(wrench.torque.norm());
+        if self.window.len() == self.window_len {
+            self.window.pop_front();
+        }
+        self.window
+            .push_back([wrench.force_world, wrench.force, wrench.torque]);
+        let n = self.window.len() as f64;
+        let mean = |k: usize| self.window.iter().map(|w| w[k]).sum::<Vector3<f64>>() / n;
+        let (filtered, ft_force, ft_torque) = (mean(0), mean(1), mean(2));
+        s.peak_ft_force_n = s.peak_ft_force_n.max(ft_force.norm());
+        s.peak_ft_torque_nm = s.peak_ft_torque_nm.max(ft_torque.norm());
+        let axis_obj = obj.rotation * self.axis;
+        let axial = filtered.dot(&axis_obj);
+        s.peak_contact_force_n = s.peak_contact_force_n.max(filtered.norm());
+        s.peak_lateral_force_n = s
+            .peak_lateral_force_n
+            .max((filtered - axis_obj * axial).norm());
+        s.peak_axial_force_n = s.peak_axial_force_n.max(axial.abs());
         if contacts.is_empty() && wrench.force_world == Vector3::zeros() {
             return;
         }
@@ -121,12 +146,6 @@ impl InsertionMetrics {
         }
         // The tick's mean over its physics substeps (the sensor's reading), not one substep.
         let total = wrench.force_world;
-        let axis_obj = obj.rotation * self.axis;
-        let axial = total.dot(&axis_obj);
-        let lateral = (total - axis_obj * axial).norm();
-        s.peak_contact_force_n = s.peak_contact_force_n.max(total.norm());
-        s.peak_lateral_force_n = s.peak_lateral_force_n.max(lateral);
-        s.peak_axial_force_n = s.peak_axial_force_n.max(axial.abs());
         s.contact_impulse_ns += total.norm() * self.dt;
         self.contact_ticks += 1;
         self.force_sum += total.norm();
