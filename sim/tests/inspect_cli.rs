@@ -13,18 +13,8 @@ fn scenario(name: &str) -> String {
         .to_string()
 }
 
-/// Writes `text` as a scenario next to the shipped ones' URDF (so `../urdf/...` resolves).
 fn temp_scenario(dir: &Path, text: &str) -> String {
-    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
-    std::fs::create_dir_all(dir.join("urdf")).unwrap();
-    std::fs::copy(
-        assets().join("urdf/kuka_lwr4.urdf"),
-        dir.join("urdf/kuka_lwr4.urdf"),
-    )
-    .unwrap();
-    let p = dir.join("scenarios/test.toml");
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
+    common::write_scenario(dir, "test.toml", text)
 }
 
 fn shipped_text() -> String {

@@ -11,13 +11,6 @@ fn shipped(name: &str) -> String {
 
 /// Writes an edited scenario beside a copy of the URDF and returns its path.
 fn scenario_with(dir: &Path, edit: impl FnOnce(&mut toml::Table)) -> String {
-    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
-    std::fs::create_dir_all(dir.join("urdf")).unwrap();
-    std::fs::copy(
-        assets().join("urdf/kuka_lwr4.urdf"),
-        dir.join("urdf/kuka_lwr4.urdf"),
-    )
-    .unwrap();
     let mut spec: toml::Table = toml::from_str(&shipped("hole_z")).unwrap();
     spec.insert("task".into(), toml::Value::Table(toml::Table::new()));
     spec["task"]
@@ -25,9 +18,7 @@ fn scenario_with(dir: &Path, edit: impl FnOnce(&mut toml::Table)) -> String {
         .unwrap()
         .insert("duration".into(), toml::Value::Float(0.5));
     edit(&mut spec);
-    let p = dir.join("scenarios/edited.toml");
-    std::fs::write(&p, toml::to_string(&spec).unwrap()).unwrap();
-    p.display().to_string()
+    common::write_scenario(dir, "edited.toml", &toml::to_string(&spec).unwrap())
 }
 
 /// A diagonal 6×6 of 100 with `(0,1) = a01`, `(1,0) = a10`, as `[stiffness] matrix`.

@@ -24,3 +24,18 @@ pub fn fails_with(out: &Output, needles: &[&str]) {
         assert!(stderr.contains(n), "stderr lacks `{n}`: {stderr}");
     }
 }
+
+/// Writes `text` as `dir/scenarios/<file>` beside a copy of the shipped URDF (so the scenario's
+/// `../urdf/…` resolves) and returns its path.
+pub fn write_scenario(dir: &std::path::Path, file: &str, text: &str) -> String {
+    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+    std::fs::create_dir_all(dir.join("urdf")).unwrap();
+    std::fs::copy(
+        assets().join("urdf/kuka_lwr4.urdf"),
+        dir.join("urdf/kuka_lwr4.urdf"),
+    )
+    .unwrap();
+    let p = dir.join("scenarios").join(file);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
