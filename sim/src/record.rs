@@ -577,17 +577,11 @@ impl Recorder {
             for plane in Plane::ALL.into_iter().filter(|_| planes_too) {
                 let e = plane_ellipse(k, plane);
                 let base = format!("ellipses/{}/{name}", plane.name());
-                let (i, j) = plane.axes();
-                let kij = nalgebra::Matrix2::new(k[(i, i)], k[(i, j)], k[(j, i)], k[(j, j)]);
-                let u = kij.svd(true, false).u.expect("U");
+                // The axes follow from φ (plane_ellipse already did the SVD): major along φ,
+                // minor perpendicular to it, as the singular vectors of a symmetric K_ij are.
                 let s = self.opts.ellipsoid_scale;
-                let (umax, umin) = if kij.svd(false, false).singular_values[0]
-                    >= kij.svd(false, false).singular_values[1]
-                {
-                    (u.column(0).into_owned(), u.column(1).into_owned())
-                } else {
-                    (u.column(1).into_owned(), u.column(0).into_owned())
-                };
+                let umax = nalgebra::Vector2::new(e.phi.cos(), e.phi.sin());
+                let umin = nalgebra::Vector2::new(-e.phi.sin(), e.phi.cos());
                 let pts: Vec<[f32; 2]> = (0..=72)
                     .map(|n| {
                         let a = std::f64::consts::TAU * n as f64 / 72.0;
