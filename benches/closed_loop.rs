@@ -8,8 +8,9 @@
 //! - 2026-12-13, shapes sent as columns: physics_tick_in_contact 0.92 ms; closed_loop_4s physics
 //!   1.030 s, physics+record_100Hz 1.070 s (+3.9 %).
 
-use cdsim::physics::{self, CellWorld};
-use cdsim::record::{Recorder, RecorderOptions, SceneState};
+use cdsim::physics::PhysicsPlant;
+use cdsim::plant::{ContactReading, Plant};
+use cdsim::record::{Recorder, RecorderOptions};
 use cdsim::run::Run;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
@@ -17,7 +18,11 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 fn hold_phase() -> Run {
     let mut s = cdsim_suite::load("hole_z");
     s.spec.task.duration = 4.0;
-    Run::new(s, None).unwrap()
+    Run::new(&s, None).unwrap()
+}
+
+fn plant(run: &Run) -> PhysicsPlant {
+    PhysicsPlant::new(&run.scenario, run.controller.cell(), run.controller.q_ref()).unwrap()
 }
 
 fn bench(c: &mut Criterion) {
@@ -26,16 +31,16 @@ fn bench(c: &mut Criterion) {
     s.spec.task.depth = s.spec.hole.depth + 0.003;
     s.spec.task.misalignment_offset = [0.0; 2];
     s.spec.task.misalignment_tilt = [0.0; 2];
-    let mut run = Run::new(s, None).unwrap();
-    let mut plant = physics::plant_for(&run).unwrap();
-    run.execute(&mut plant, |_, _, _, _| {});
+    let mut run = Run::new(&s, None).unwrap();
+    let mut p = plant(&run);
+    run.execute(&mut p, &mut []);
     let q = *run.controller.q_ref();
     let k = run.controller.k_joint();
-    let world: &mut CellWorld = &mut plant.world;
+    let mut reading = ContactReading::default();
     c.bench_function("physics_tick_in_contact (4 substeps)", |b| {
         b.iter(|| {
-            world.set_impedance(&q, &k);
-            world.advance(1e-3).unwrap()
+            p.world.set_impedance(&q, &k);
+            p.world.advance(1e-3, &mut reading).unwrap()
         })
     });
 
@@ -43,16 +48,24 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("physics", |b| {
         b.iter_batched(
-            hold_phase,
-            |mut run| physics::simulate(&mut run, |_, _, _, _| {}).unwrap(),
+            || {
+                let run = hold_phase();
+                let p = plant(&run);
+                (run, p)
+            },
+            |(mut run, mut p)| run.execute(&mut p, &mut []),
             BatchSize::PerIteration,
         )
     });
     let dir = tempfile::tempdir().unwrap();
     g.bench_function("physics+record_100Hz", |b| {
         b.iter_batched(
-            hold_phase,
-            |mut run| {
+            || {
+                let run = hold_phase();
+                let p = plant(&run);
+                (run, p)
+            },
+            |(mut run, mut p)| {
                 let mut rec = Recorder::create(
                     &dir.path().join("bench.rrd"),
                     &run.scenario,
@@ -61,14 +74,8 @@ fn bench(c: &mut Criterion) {
                     RecorderOptions::default(),
                 )
                 .unwrap();
-                let s = physics::simulate(&mut run, |step, t, out, p| {
-                    if rec.wants(step) {
-                        rec.tick(step, t, out, &SceneState::from_physics(p))
-                            .unwrap();
-                    }
-                })
-                .unwrap();
-                rec.finish().unwrap();
+                let s = run.execute(&mut p as &mut dyn Plant, &mut [&mut rec]);
+                rec.finish(&s, &run.final_state()).unwrap();
                 s
             },
             BatchSize::PerIteration,

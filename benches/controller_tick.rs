@@ -12,7 +12,7 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
 fn tick(c: &mut Criterion) {
     for mode in [Mode::CdsCms, Mode::CmsOnly, Mode::Fixed] {
-        let run = Run::new(cdsim_suite::load("hole_z"), Some(mode)).unwrap();
+        let run = Run::new(&cdsim_suite::load("hole_z"), Some(mode)).unwrap();
         let controller = run.controller.clone();
         let input = ControlInput {
             q_measured: *controller.q_ref(),

@@ -1,14 +1,15 @@
 //! Issue 3's closed loop without physics: CDS+CMS beats CMS alone and the paper's 27–30 %, while
 //! the object stays put and the relative pose holds.
 
-use cdsim::run::{KinematicPlant, Run};
+use cdsim::kinematic::KinematicPlant;
+use cdsim::run::Run;
 use cdsim::summary::Summary;
 use cdsim_controller::controller::Mode;
 
 fn run(name: &str, mode: Mode) -> Summary {
-    let mut run = Run::new(cdsim_suite::load(name), Some(mode)).unwrap();
-    let mut plant = KinematicPlant::new(*run.controller.q_ref());
-    let s = run.execute(&mut plant, |_, _, _, _| {});
+    let mut run = Run::new(&cdsim_suite::load(name), Some(mode)).unwrap();
+    let mut plant = KinematicPlant::new(run.controller.cell().clone(), *run.controller.q_ref());
+    let s = run.execute(&mut plant, &mut []);
     assert!(s.error.is_none(), "{name}: {:?}", s.error);
     s
 }
@@ -64,7 +65,7 @@ fn fixed_mode_keeps_the_joint_stiffness() {
     }
     // K_c moves only with the posture: it is Eq. 3 at the final posture with the start's K_J.
     let scenario = cdsim_suite::load(name);
-    let cell = scenario.cell().unwrap();
+    let cell = scenario.cell();
     let q: Vec<f64> = s.q_a_final.iter().chain(&s.q_b_final).copied().collect();
     let state = cell.state(&cdsim_controller::CellVector::from_column_slice(&q));
     let k_c = cdsim_controller::stiffness::cartesian_stiffness(&state.j_rel, &k0, None).unwrap();

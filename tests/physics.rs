@@ -1,34 +1,31 @@
 //! The rapier cell against the controller's own model: the same kinematics, gravity compensated,
 //! the stiffness Eq. 3 claims, the contact force the springs predict, and the insertion itself.
 
-use cdsim::physics::{self, CellWorld};
+use cdsim::observer::Tick;
+use cdsim::physics::world::CellWorld;
+use cdsim::physics::{self, PhysicsPlant};
+use cdsim::plant::{ContactReading, Sample};
 use cdsim::run::Run;
-use cdsim_controller::controller::Mode;
+use cdsim_controller::controller::{ControlOutput, Mode};
 use cdsim_controller::stiffness::cartesian_stiffness;
 use nalgebra::Vector3;
 
 fn world(name: &str) -> (cdsim::Scenario, CellWorld) {
     let s = cdsim_suite::load(name);
-    let cell = s.cell().unwrap();
-    let w = CellWorld::new(
-        &s.urdf_path(),
-        &cell,
-        &s.q_init(),
-        &s.spec.physics,
-        &s.spec.peg,
-        &s.spec.hole,
-        s.spec.object.hole_axis.index(),
-    )
-    .unwrap();
+    let w = CellWorld::new(&s, &s.cell(), &s.q_init()).unwrap();
     (s, w)
+}
+
+/// The physics plant at the run's start.
+fn plant(run: &Run) -> PhysicsPlant {
+    PhysicsPlant::new(&run.scenario, run.controller.cell(), run.controller.q_ref()).unwrap()
 }
 
 #[test]
 fn rapier_flange_poses_match_the_controller_kinematics() {
     for (name, _) in cdsim_suite::SHIPPED {
         let (s, w) = world(name);
-        let cell = s.cell().unwrap();
-        let state = cell.state(&s.q_init());
+        let state = s.cell().state(&s.q_init());
         assert!(
             (w.joint_angles() - s.q_init()).amax() < 1e-6,
             "{name}: joint angles"
@@ -49,9 +46,10 @@ fn gravity_compensated_arms_hold_their_posture() {
     // Without compensation joint 2 alone would sag by ~0.05 rad at these stiffnesses.
     let (s, mut w) = world("hole_z");
     let q0 = s.q_init();
+    let mut reading = ContactReading::default();
     for _ in 0..500 {
         w.set_impedance(&q0, &s.joint_stiffness());
-        w.advance(1e-3).unwrap();
+        w.advance(1e-3, &mut reading).unwrap();
     }
     let dq = (w.joint_angles() - q0).amax();
     assert!(dq < 1e-5, "sagged by {dq} rad");
@@ -80,29 +78,30 @@ fn peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
     s.spec.task.misalignment_offset = [0.0; 2];
     s.spec.task.misalignment_tilt = [0.0; 2];
     s.spec.task.duration = 8.0;
-    let mut run = Run::new(s, Some(Mode::Fixed)).unwrap();
+    let mut run = Run::new(&s, Some(Mode::Fixed)).unwrap();
     let cell = run.controller.cell().clone();
     let k = run.controller.k_joint();
     let mut measured = Vector3::zeros();
     let mut predicted = Vector3::zeros();
     let mut n = 0.0;
     let steps = run.steps;
-    let summary = physics::simulate(&mut run, |step, _, out, p| {
-        if step + 200 < steps {
-            return;
+    let mut p = plant(&run);
+    let mut last_200 = |tick: &Tick, out: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
+        if tick.step + 200 < steps {
+            return Ok(());
         }
-        let (obj, tool) = p.world.object_and_tool();
-        let sim_rel = obj.inverse() * tool;
+        let sim_rel = sample.t_world_obj.inverse() * sample.t_world_tool;
         let cmd = cell.state(&out.q_cmd);
         let dp = sim_rel.translation.vector - cmd.t_obj_tool.translation.vector;
         let dr = (sim_rel.rotation * cmd.t_obj_tool.rotation.inverse()).scaled_axis();
         let dx = nalgebra::Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
         let k_c = cartesian_stiffness(&cmd.j_rel, &k, None).unwrap();
         predicted += (k_c * dx).fixed_rows::<3>(0).into_owned();
-        measured += sim_rel.rotation * p.last_wrench.force;
+        measured += sim_rel.rotation * sample.contact.as_ref().unwrap().wrench.force;
         n += 1.0;
-    })
-    .unwrap();
+        Ok(())
+    };
+    let summary = run.execute(&mut p, &mut [&mut last_200]);
     assert!(summary.error.is_none(), "{:?}", summary.error);
     let (measured, predicted) = (measured / n, predicted / n);
     assert!(
@@ -118,8 +117,9 @@ fn peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
 #[test]
 fn shipped_scenarios_insert_with_bounded_forces_and_the_object_held() {
     for (name, _) in cdsim_suite::SHIPPED {
-        let mut run = Run::new(cdsim_suite::load(name), None).unwrap();
-        let summary = physics::simulate(&mut run, |_, _, _, _| {}).unwrap();
+        let mut run = Run::new(&cdsim_suite::load(name), None).unwrap();
+        let mut p = plant(&run);
+        let summary = run.execute(&mut p, &mut []);
         assert!(summary.error.is_none(), "{name}: {:?}", summary.error);
         let p = summary.physics.as_ref().unwrap();
         assert!(p.success, "{name}: depth {:.4} m", p.max_insertion_depth_m);

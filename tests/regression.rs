@@ -1,7 +1,8 @@
 //! Contact-force regression: the shipped scenarios against assets/baselines, a deliberate physical
 //! change caught, bit-identical reruns, and baseline files that cannot be trusted refused.
 
-use cdsim::baseline::{self, BaselineError};
+use cdsim::Error;
+use cdsim::baseline;
 use cdsim_controller::controller::Mode;
 
 fn check_scenario(name: &str) {
@@ -10,10 +11,7 @@ fn check_scenario(name: &str) {
     let base = baseline::load(&file, name).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(base.modes.len(), 3, "{name}: every mode has a baseline");
     for (mode_name, entry) in &base.modes {
-        let mode = [Mode::CdsCms, Mode::CmsOnly, Mode::Fixed]
-            .into_iter()
-            .find(|m| m.name() == mode_name)
-            .unwrap();
+        let mode: Mode = mode_name.parse().unwrap();
         let now = baseline::run_physics(&s, mode).unwrap();
         let rows = baseline::compare(mode, entry, &now);
         assert!(
@@ -73,7 +71,8 @@ fn same_scenario_twice_gives_bit_identical_physics_summaries() {
 fn untrustworthy_baselines_say_how_to_rebless() {
     let dir = tempfile::tempdir().unwrap();
     let missing = baseline::load(&dir.path().join("none.json"), "x.toml").unwrap_err();
-    assert!(matches!(missing, BaselineError::Missing { .. }));
+    assert!(matches!(missing, Error::Baseline { .. }));
+    assert!(missing.to_string().contains("no baseline"), "{missing}");
     assert!(
         missing.to_string().contains("cdsim bless x.toml"),
         "{missing}"
@@ -83,7 +82,9 @@ fn untrustworthy_baselines_say_how_to_rebless() {
     std::fs::write(&bad, "{ \"format\": 1, ").unwrap();
     let e = baseline::load(&bad, "x.toml").unwrap_err();
     assert!(
-        matches!(e, BaselineError::Malformed { .. }) && e.to_string().contains("re-bless"),
+        matches!(e, Error::Baseline { .. })
+            && e.to_string().contains("malformed")
+            && e.to_string().contains("re-bless"),
         "{e}"
     );
 
@@ -94,7 +95,7 @@ fn untrustworthy_baselines_say_how_to_rebless() {
     let other = dir.path().join("other.json");
     std::fs::write(&other, text).unwrap();
     let e = baseline::load(&other, "x.toml").unwrap_err();
-    assert!(matches!(e, BaselineError::OtherRapier { .. }), "{e}");
+    assert!(matches!(e, Error::Baseline { .. }), "{e}");
     assert!(
         e.to_string().contains("rapier 0.35.0") && e.to_string().contains("re-bless"),
         "{e}"

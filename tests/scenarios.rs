@@ -9,7 +9,7 @@ fn shipped_scenarios_start_with_the_peg_on_the_hole_axis() {
     for (name, axis) in cdsim_suite::SHIPPED {
         let scenario = cdsim_suite::load(name);
         assert_eq!(scenario.spec.object.hole_axis.index(), axis, "{name}");
-        let cell = scenario.cell().unwrap();
+        let cell = scenario.cell();
         let s = cell.state(&scenario.q_init());
         let e = Vector3::ith(axis, 1.0);
         // Tip 20 mm out along the opening direction, on the axis (1 µm from the IK tolerance).
@@ -37,7 +37,7 @@ fn shipped_scenarios_start_with_the_peg_on_the_hole_axis() {
 fn shipped_start_postures_are_inside_the_joint_limits_and_nonsingular() {
     for (name, _) in cdsim_suite::SHIPPED {
         let scenario = cdsim_suite::load(name);
-        let cell = scenario.cell().unwrap();
+        let cell = scenario.cell();
         let q = scenario.q_init();
         let (lo, hi) = cell.arm_a.position_limits();
         for i in 0..14 {

@@ -126,3 +126,19 @@ pub fn stiffness_update(
     let y = SMatrix::<f64, Y_DIM, 1>::from_fn(|i, _| z[i] * scale[i]);
     (y, cond)
 }
+
+/// The right-hand side of Eq. 10, r = vec(dK̃_c/dt) + K_ps e_s, with
+/// dK̃_c/dt = dK_cd/dt + K_c [P1 + P1ᵀ] K_c (Eq. 9's definition): the desired rate less what the
+/// task motion `j_rel_rate_tasks` = dJ_R/dq [q̇_tasks] already does to K_c (its P1 terms).
+pub fn stiffness_update_target(
+    k_desired_rate: &Matrix6,
+    k_c: &Matrix6,
+    j_rel: &RelativeJacobian,
+    j_rel_rate_tasks: &RelativeJacobian,
+    k_joint: &CellVector,
+    e_s: &SymVec,
+    k_ps: f64,
+) -> SymVec {
+    let task_rate = stiffness_rate_from_motion(k_c, j_rel, j_rel_rate_tasks, k_joint);
+    sym_vec(k_desired_rate) - sym_vec(&task_rate) + e_s * k_ps
+}

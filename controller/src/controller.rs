@@ -12,9 +12,10 @@ use crate::cds::{self, NULL_DIM, Y_DIM};
 use crate::cms::CmsProfile;
 use crate::stiffness::symvec::sym_vec;
 use crate::stiffness::{cartesian_stiffness, stiffness_error};
+use crate::limits::{self, JointBounds};
 use crate::task_priority::{self, prioritized_velocity};
 use crate::{
-    CELL_DOF, CellVector, DualArmCell, DualArmState, Error, Matrix6, Result, SymVec, Vector6,
+    ARM_DOF, CellVector, DualArmCell, DualArmState, Error, Matrix6, Result, SymVec, Vector6,
     validate,
 };
 
@@ -32,7 +33,10 @@ pub enum Mode {
 }
 
 impl Mode {
-    /// `"cds_cms"`, `"cms_only"` or `"fixed"`.
+    /// Every mode, in the order the tables list them.
+    pub const ALL: [Mode; 3] = [Mode::CdsCms, Mode::CmsOnly, Mode::Fixed];
+
+    /// `"cds_cms"`, `"cms_only"` or `"fixed"` (the names of scenario files and summaries).
     pub fn name(self) -> &'static str {
         match self {
             Mode::CdsCms => "cds_cms",
@@ -42,12 +46,38 @@ impl Mode {
     }
 }
 
-/// Gains and limits of the controller. SI units; rates in 1/s.
-#[derive(Clone, Copy, Debug, PartialEq)]
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        Mode::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| Error::Invalid {
+                field: "mode".into(),
+                message: format!(
+                    "unknown mode `{s}`; expected one of {}",
+                    Mode::ALL.map(Mode::name).join(", ")
+                ),
+            })
+    }
+}
+
+/// Gains and limits of the controller: the `[controller]` table of a scenario file, field by
+/// field. SI units; rates in 1/s. Every field has a default, so an empty table is valid.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
+    /// `cds_cms` (the paper), `cms_only` or `fixed`.
     pub mode: Mode,
-    /// Control period (s).
-    pub dt: f64,
+    /// Control rate (Hz); the period is [`ControllerConfig::dt`].
+    pub rate_hz: f64,
     /// K_ps of Eq. 10 (1/s). Stable for K_ps·dt < 2.
     pub k_ps: f64,
     /// λ of the damped least-squares task inverses (m², for J₁ and Ĵ₂).
@@ -60,19 +90,25 @@ pub struct ControllerConfig {
     pub relative_gain: f64,
     /// Cap on every joint speed (rad/s), applied below the URDF limits.
     pub max_joint_speed: f64,
-    /// Distance from a position limit where limit avoidance starts (rad).
+    /// Distance from a position limit where limit avoidance starts (rad, footnote 4).
     pub limit_margin: f64,
     /// Speed of the limit-avoidance push at the limit (rad/s).
     pub limit_gain: f64,
-    /// The CMS parametrisation (Eq. 8).
-    pub cms: CmsProfile,
+    /// Arm A's K_scales of Eq. 8 (7, > 0); `None`: the profile of the start K_J of arm A, divided by
+    /// its first joint's value.
+    pub k_scales_a: Option<[f64; ARM_DOF]>,
+    /// Arm B's K_scales (7); `None` as for arm A.
+    pub k_scales_b: Option<[f64; ARM_DOF]>,
+    /// [min, max] of each k_cms (N·m/rad at a joint of scale 1).
+    pub k_cms_bounds: [f64; 2],
 }
 
 impl Default for ControllerConfig {
     fn default() -> Self {
+        let cms = CmsProfile::default();
         Self {
             mode: Mode::CdsCms,
-            dt: 1e-3,
+            rate_hz: 1000.0,
             k_ps: 2.0,
             task_damping: 1e-6,
             stiffness_damping: 1e-6,
@@ -81,16 +117,23 @@ impl Default for ControllerConfig {
             max_joint_speed: 0.5,
             limit_margin: 0.2,
             limit_gain: 0.5,
-            cms: CmsProfile::default(),
+            k_scales_a: None,
+            k_scales_b: None,
+            k_cms_bounds: [cms.k_min, cms.k_max],
         }
     }
 }
 
 impl ControllerConfig {
+    /// Control period (s).
+    pub fn dt(&self) -> f64 {
+        1.0 / self.rate_hz
+    }
+
     /// Rejects NaN, non-positive gains and unstable settings, naming the field.
     pub fn check(&self) -> Result<()> {
         let fields = [
-            ("controller.dt", self.dt),
+            ("controller.rate_hz", self.rate_hz),
             ("controller.k_ps", self.k_ps),
             ("controller.task_damping", self.task_damping),
             ("controller.stiffness_damping", self.stiffness_damping),
@@ -108,17 +151,35 @@ impl ControllerConfig {
             ("controller.object_gain", self.object_gain),
             ("controller.relative_gain", self.relative_gain),
         ] {
-            if gain * self.dt >= 2.0 {
+            if gain * self.dt() >= 2.0 {
                 return Err(Error::Invalid {
                     field: field.into(),
                     message: format!(
                         "gain·dt = {:.3} ≥ 2: the discrete update diverges",
-                        gain * self.dt
+                        gain * self.dt()
                     ),
                 });
             }
         }
         Ok(())
+    }
+
+    /// The CMS parametrisation (Eq. 8) for a start joint stiffness `k_joint0`: the configured
+    /// K_scales, or the start profile of each arm divided by its first joint's value.
+    pub fn cms_profile(&self, k_joint0: &CellVector) -> Result<CmsProfile> {
+        let scales = |given: Option<[f64; ARM_DOF]>, arm: usize| -> [f64; ARM_DOF] {
+            given.unwrap_or_else(|| {
+                let k0 = k_joint0[arm * ARM_DOF];
+                std::array::from_fn(|i| k_joint0[arm * ARM_DOF + i] / k0)
+            })
+        };
+        CmsProfile::new(
+            &scales(self.k_scales_a, 0),
+            &scales(self.k_scales_b, 1),
+            self.k_cms_bounds[0],
+            self.k_cms_bounds[1],
+        )
+        .map_err(|e| e.with_field_prefix("controller."))
     }
 }
 
@@ -196,12 +257,11 @@ pub struct ControlOutput {
 pub struct CdsController {
     cell: DualArmCell,
     config: ControllerConfig,
+    cms: CmsProfile,
     q_ref: CellVector,
     k_cms: [f64; 2],
     k_fixed: CellVector,
-    lower: CellVector,
-    upper: CellVector,
-    speed: CellVector,
+    limits: JointBounds,
 }
 
 impl CdsController {
@@ -216,36 +276,18 @@ impl CdsController {
         config.check()?;
         validate::finite("q0", q0.as_slice())?;
         validate::positive("K_joint", k_joint0.as_slice())?;
-        let (la, ua) = cell.arm_a.position_limits();
-        let (lb, ub) = cell.arm_b.position_limits();
-        let (va, vb) = (cell.arm_a.velocity_limits(), cell.arm_b.velocity_limits());
-        let pick = |a: &[f64; 7], b: &[f64; 7]| {
-            CellVector::from_fn(|i, _| if i < 7 { a[i] } else { b[i - 7] })
-        };
-        let lower = pick(&la, &lb);
-        let upper = pick(&ua, &ub);
-        for i in 0..CELL_DOF {
-            if q0[i] < lower[i] || q0[i] > upper[i] {
-                return Err(Error::Invalid {
-                    field: "q0".into(),
-                    message: format!(
-                        "joint {i} at {:.4} rad is outside its limits [{:.4}, {:.4}]",
-                        q0[i], lower[i], upper[i]
-                    ),
-                });
-            }
-        }
-        let speed = pick(&va, &vb).map(|v| v.min(config.max_joint_speed));
-        let k_cms = crate::cms::fit_common_mode(&config.cms, k_joint0);
+        let cms = config.cms_profile(k_joint0)?;
+        let limits = JointBounds::of(&cell, config.max_joint_speed);
+        limits.contains("q0", q0)?;
+        let k_cms = crate::cms::fit_common_mode(&cms, k_joint0);
         let controller = Self {
             cell,
             config,
+            cms,
             q_ref: *q0,
             k_cms,
             k_fixed: *k_joint0,
-            lower,
-            upper,
-            speed,
+            limits,
         };
         // Fail early on a singular start rather than at the first tick.
         let state = controller.cell.state(q0);
@@ -263,6 +305,11 @@ impl CdsController {
         &self.config
     }
 
+    /// The CMS parametrisation in use (Eq. 8).
+    pub fn cms_profile(&self) -> &CmsProfile {
+        &self.cms
+    }
+
     /// The reference joint configuration (the commanded equilibrium).
     pub fn q_ref(&self) -> &CellVector {
         &self.q_ref
@@ -277,7 +324,7 @@ impl CdsController {
     pub fn k_joint(&self) -> CellVector {
         match self.config.mode {
             Mode::Fixed => self.k_fixed,
-            _ => self.config.cms.joint_stiffness(&self.k_cms),
+            _ => self.cms.joint_stiffness(&self.k_cms),
         }
     }
 
@@ -287,34 +334,35 @@ impl CdsController {
     }
 
     /// One control period: task-priority motion (Eq. 11–12) plus the CMS/CDS stiffness update
-    /// (Eq. 10), limited in speed and position; advances the internal reference by `dt`.
+    /// (Eq. 10), limited in speed and position (footnote 4); advances the internal reference by
+    /// `dt`.
     pub fn tick(&mut self, input: &ControlInput) -> Result<ControlOutput> {
         validate::finite("q_measured", input.q_measured.as_slice())?;
         validate::finite("object_position", input.object_position.as_slice())?;
         validate::finite("k_desired", input.k_desired.as_slice())?;
         validate::finite("k_desired_rate", input.k_desired_rate.as_slice())?;
         let cfg = &self.config;
+        let dt = cfg.dt();
         let state = self.cell.state(&self.q_ref);
         let k_joint = self.k_joint();
         let k_c = cartesian_stiffness(&state.j_rel, &k_joint, None)?;
         let e_k = stiffness_error(&k_c, &input.k_desired);
         let e_s = sym_vec(&(input.k_desired - k_c));
 
-        // First and second tasks with CLIK feedback.
+        // First and second tasks with CLIK feedback (Eq. 11–12).
         let object_error = input.object_position - state.t_world_obj.translation.vector;
         let relative_error =
             task_priority::relative_pose_error(&input.relative.pose, &state.t_obj_tool);
         let r1_dot = object_error * cfg.object_gain;
         let r2_dot = input.relative.twist + relative_error * cfg.relative_gain;
         let tasks = prioritized_velocity(&state, &r1_dot, &r2_dot, cfg.task_damping);
-        let mut task_qdot = tasks.qdot;
 
-        // Third task: the stiffness update in the null space of both tasks.
+        // Third task: the stiffness update in the null space of both tasks (Eq. 9–10).
         let mut ydot = nalgebra::SVector::<f64, Y_DIM>::zeros();
         let mut stiffness_condition = f64::NAN;
         if cfg.mode != Mode::Fixed {
             let dj = self.cell.relative_jacobian_derivatives(&state);
-            let scales = [cfg.cms.scales_of(0), cfg.cms.scales_of(1)];
+            let scales = [self.cms.scales_of(0), self.cms.scales_of(1)];
             let j_y = cds::stiffness_jacobian(
                 &k_c,
                 &state.j_rel,
@@ -323,14 +371,15 @@ impl CdsController {
                 &tasks.null_basis,
                 [&scales[0], &scales[1]],
             );
-            // vec(dK̃_c/dt): the desired rate less what the task motion already does (P1 terms).
-            let task_rate = cds::stiffness_rate_from_motion(
+            let rhs = cds::stiffness_update_target(
+                &input.k_desired_rate,
                 &k_c,
                 &state.j_rel,
-                &cds::jacobian_rate(&dj, &task_qdot),
+                &cds::jacobian_rate(&dj, &tasks.qdot),
                 &k_joint,
+                &e_s,
+                cfg.k_ps,
             );
-            let rhs = sym_vec(&input.k_desired_rate) - sym_vec(&task_rate) + e_s * cfg.k_ps;
             let mut active = [true; Y_DIM];
             if cfg.mode == Mode::CmsOnly {
                 active[..NULL_DIM].fill(false);
@@ -342,62 +391,32 @@ impl CdsController {
         let gamma_dot = ydot.fixed_rows::<NULL_DIM>(0).into_owned();
         let mut null_qdot = tasks.null_basis * gamma_dot;
 
-        // Limit avoidance (footnote 4): a push away from near limits, inside the same null space.
-        let mut push = CellVector::zeros();
-        let m = cfg.limit_margin;
-        for i in 0..CELL_DOF {
-            let to_lower = self.q_ref[i] - self.lower[i];
-            let to_upper = self.upper[i] - self.q_ref[i];
-            push[i] =
-                cfg.limit_gain * (((m - to_lower) / m).max(0.0) - ((m - to_upper) / m).max(0.0));
-        }
+        // Joint limits (footnote 4): a push away from near limits inside the same null space, the
+        // tasks slowed to the speed cap, and the null-space step cut to what the limits allow.
+        let push = limits::avoidance_push(
+            &self.q_ref,
+            &self.limits,
+            cfg.limit_margin,
+            cfg.limit_gain,
+        );
         let mut limit_active = push.iter().any(|p| *p != 0.0);
         if limit_active {
             null_qdot += tasks.null_basis * (tasks.null_basis.transpose() * push);
         }
-
-        // Task velocity over the cap: slow the tasks (reported), never exceed the cap.
-        let mut task_scale: f64 = 1.0;
-        for i in 0..CELL_DOF {
-            if task_qdot[i].abs() > self.speed[i] {
-                task_scale = task_scale.min(self.speed[i] / task_qdot[i].abs());
-            }
-        }
-        task_qdot *= task_scale;
-
-        // Largest share s ∈ [0, 1] of the null-space step that keeps speed and position limits.
-        let mut s: f64 = 1.0;
-        for i in 0..CELL_DOF {
-            let n = null_qdot[i];
-            if n == 0.0 {
-                continue;
-            }
-            let t = task_qdot[i];
-            let hi = self.speed[i].min((self.upper[i] - self.q_ref[i]) / cfg.dt);
-            let lo = (-self.speed[i]).max((self.lower[i] - self.q_ref[i]) / cfg.dt);
-            let bound = if n > 0.0 { (hi - t) / n } else { (lo - t) / n };
-            let bound = bound.max(0.0);
-            if bound < s {
-                s = bound;
-                let position_bound = if n > 0.0 {
-                    (self.upper[i] - self.q_ref[i]) / cfg.dt < self.speed[i]
-                } else {
-                    (self.lower[i] - self.q_ref[i]) / cfg.dt > -self.speed[i]
-                };
-                limit_active |= position_bound;
-            }
-        }
+        let task_scale = limits::task_speed_scale(&tasks.qdot, &self.limits);
+        let task_qdot = tasks.qdot * task_scale;
+        let share = limits::null_step_share(&self.q_ref, &task_qdot, &null_qdot, &self.limits, dt);
+        limit_active |= share.position_bound;
+        let s = share.share;
         let qdot = task_qdot + null_qdot * s;
-        self.q_ref += qdot * cfg.dt;
-        for i in 0..CELL_DOF {
-            self.q_ref[i] = self.q_ref[i].clamp(self.lower[i], self.upper[i]);
-        }
+        self.q_ref += qdot * dt;
+        self.limits.clamp(&mut self.q_ref);
 
         let mut cms_saturated = false;
         if cfg.mode != Mode::Fixed {
             for arm in 0..2 {
-                let k = self.k_cms[arm] + ydot[NULL_DIM + arm] * s * cfg.dt;
-                let clamped = cfg.cms.clamp(k);
+                let k = self.k_cms[arm] + ydot[NULL_DIM + arm] * s * dt;
+                let clamped = self.cms.clamp(k);
                 cms_saturated |= clamped != k;
                 self.k_cms[arm] = clamped;
             }

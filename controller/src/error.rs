@@ -76,3 +76,20 @@ pub enum Error {
 
 /// Result alias of the controller crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// The same error with its field named by its table: `k_scales_a` → `controller.k_scales_a`.
+    #[must_use]
+    pub fn with_field_prefix(mut self, prefix: &str) -> Self {
+        if let Error::Invalid { field, .. }
+        | Error::WrongLength { field, .. }
+        | Error::NonPositive { field, .. }
+        | Error::NonFinite { field, .. }
+        | Error::NotSymmetric { field, .. }
+        | Error::NotPositiveDefinite { field, .. } = &mut self
+        {
+            field.insert_str(0, prefix);
+        }
+        self
+    }
+}

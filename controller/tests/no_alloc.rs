@@ -45,7 +45,7 @@ fn controller_tick_does_not_allocate() {
             mode,
             ..Default::default()
         };
-        let k0 = config.cms.joint_stiffness(&[800.0, 800.0]);
+        let k0 = cdsim_controller::cms::CmsProfile::default().joint_stiffness(&[800.0, 800.0]);
         let mut c = CdsController::new(cell.clone(), config, &q0, &k0).unwrap();
         let s = c.reference_state();
         let input = ControlInput {

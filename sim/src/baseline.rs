@@ -1,5 +1,6 @@
 //! Contact-force regression baselines: `assets/baselines/<scenario>.json`, one entry per mode, with
-//! the settings that produced them and a tolerance per metric.
+//! the settings that produced them and a tolerance per metric; and the commands on them
+//! (`cdsim bless`, `cdsim check`, `cdsim compare`).
 //!
 //! Tolerances (a metric passes when |now − baseline| ≤ abs + rel·|baseline|): forces 0.2 N + 10 %,
 //! contact impulse 0.02 N·s + 10 %, time to insert 0.02 s, e_K 0.005, k_cms 2 %, depth 0.5 mm,
@@ -8,12 +9,16 @@
 //! (friction ×2, another clearance) moves the forces well past them.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use cdsim_controller::controller::Mode;
 use serde::{Deserialize, Serialize};
 
+use crate::error::{Error, Result};
+use crate::plants::{self, PlantKind};
+use crate::run::Run;
+use crate::scenario::Scenario;
 use crate::summary::Summary;
 
 /// Format version of the baseline files.
@@ -59,79 +64,20 @@ pub struct BaselineFile {
     pub modes: BTreeMap<String, ModeBaseline>,
 }
 
-/// Why a baseline cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum BaselineError {
-    #[error("{path}: no baseline; create it with `cdsim bless {scenario}`")]
-    Missing { path: PathBuf, scenario: String },
-    #[error("{path}: malformed baseline ({message}); re-bless with `cdsim bless {scenario}`")]
-    Malformed {
-        path: PathBuf,
-        scenario: String,
-        message: String,
-    },
-    #[error(
-        "{path}: baseline made with rapier {found}, this build has {expected}; re-bless with `cdsim bless {scenario}`"
-    )]
-    OtherRapier {
-        path: PathBuf,
-        scenario: String,
-        found: String,
-        expected: String,
-    },
-    #[error("{path}: no `{mode}` entry; bless it with `cdsim bless {scenario} --mode {mode}`")]
-    MissingMode {
-        path: PathBuf,
-        scenario: String,
-        mode: String,
-    },
-}
-
-fn tolerance(name: &str) -> (f64, f64) {
-    match name {
-        n if n.ends_with("_n") => (0.2, 0.10),
-        "contact_impulse_ns" => (0.02, 0.10),
-        "peak_ft_torque_nm" => (0.01, 0.10),
-        "time_to_insert_s" => (0.02, 0.0),
-        "e_K_final" => (0.005, 0.0),
-        n if n.starts_with("k_cms") => (0.0, 0.02),
-        "insertion_depth_m" => (0.0005, 0.0),
-        _ => (0.0, 0.05),
-    }
-}
-
-/// The regression metrics of a physics summary.
-pub fn metrics_of(s: &Summary) -> (bool, BTreeMap<String, f64>) {
-    let p = s.physics.clone().unwrap_or_default();
-    let mut m = BTreeMap::new();
-    m.insert("peak_contact_force_n".into(), p.peak_contact_force_n);
-    m.insert("peak_lateral_force_n".into(), p.peak_lateral_force_n);
-    m.insert("peak_axial_force_n".into(), p.peak_axial_force_n);
-    m.insert("mean_contact_force_n".into(), p.mean_contact_force_n);
-    m.insert("contact_impulse_ns".into(), p.contact_impulse_ns);
-    m.insert("peak_ft_force_n".into(), p.peak_ft_force_n);
-    m.insert("peak_ft_torque_nm".into(), p.peak_ft_torque_nm);
-    m.insert(
-        "time_to_insert_s".into(),
-        p.time_to_insert_s.unwrap_or(f64::NAN),
-    );
-    m.insert("insertion_depth_m".into(), p.insertion_depth_m);
-    m.insert("e_K_final".into(), s.e_k_final);
-    m.insert("k_cms1_final".into(), s.k_cms_final[0]);
-    m.insert("k_cms2_final".into(), s.k_cms_final[1]);
-    (p.success, m)
-}
-
-/// The baseline entry for a summary, with the documented tolerances.
+/// The baseline entry for a summary, with the tolerances its metrics declare.
 pub fn mode_baseline(s: &Summary) -> ModeBaseline {
-    let (success, m) = metrics_of(s);
     ModeBaseline {
-        success,
-        metrics: m
+        success: s.physics.as_ref().is_some_and(|p| p.success),
+        metrics: s
+            .regression_metrics()
             .into_iter()
-            .map(|(k, v)| {
-                let (abs, rel) = tolerance(&k);
-                (k, Metric { value: v, abs, rel })
+            .map(|m| {
+                let metric = Metric {
+                    value: m.value,
+                    abs: m.abs,
+                    rel: m.rel,
+                };
+                (m.name.to_owned(), metric)
             })
             .collect(),
     }
@@ -147,31 +93,42 @@ pub fn baseline_path(scenario_path: &Path, name: &str) -> PathBuf {
     assets.join("baselines").join(format!("{name}.json"))
 }
 
-/// Reads and checks a baseline file.
-pub fn load(path: &Path, scenario: &str) -> Result<BaselineFile, BaselineError> {
-    let text = std::fs::read_to_string(path).map_err(|_| BaselineError::Missing {
+/// Why a baseline cannot be used, with the command that fixes it.
+fn unusable(path: &Path, scenario: &str, why: &str) -> Error {
+    Error::Baseline {
         path: path.to_owned(),
-        scenario: scenario.to_owned(),
-    })?;
-    let file: BaselineFile = serde_json::from_str(&text).map_err(|e| BaselineError::Malformed {
+        message: format!("{why}; re-bless with `cdsim bless {scenario}`"),
+    }
+}
+
+/// Reads and checks a baseline file; `scenario` (its scenario file) names the fix in errors.
+pub fn load(path: &Path, scenario: &str) -> Result<BaselineFile> {
+    let text = std::fs::read_to_string(path).map_err(|_| Error::Baseline {
         path: path.to_owned(),
-        scenario: scenario.to_owned(),
-        message: e.to_string(),
+        message: format!("no baseline; create it with `cdsim bless {scenario}`"),
     })?;
+    let file: BaselineFile = serde_json::from_str(&text)
+        .map_err(|e| unusable(path, scenario, &format!("malformed baseline ({e})")))?;
     if file.format != FORMAT {
-        return Err(BaselineError::Malformed {
-            path: path.to_owned(),
-            scenario: scenario.to_owned(),
-            message: format!("format {} (expected {FORMAT})", file.format),
-        });
+        return Err(unusable(
+            path,
+            scenario,
+            &format!(
+                "malformed baseline (format {}, expected {FORMAT})",
+                file.format
+            ),
+        ));
     }
     if file.rapier_version != rapier3d::VERSION {
-        return Err(BaselineError::OtherRapier {
-            path: path.to_owned(),
-            scenario: scenario.to_owned(),
-            found: file.rapier_version,
-            expected: rapier3d::VERSION.into(),
-        });
+        return Err(unusable(
+            path,
+            scenario,
+            &format!(
+                "baseline made with rapier {}, this build has {}",
+                file.rapier_version,
+                rapier3d::VERSION
+            ),
+        ));
     }
     Ok(file)
 }
@@ -189,7 +146,12 @@ pub struct CheckRow {
 
 /// Compares a summary with a mode's baseline.
 pub fn compare(mode: Mode, base: &ModeBaseline, now: &Summary) -> Vec<CheckRow> {
-    let (success, m) = metrics_of(now);
+    let success = now.physics.as_ref().is_some_and(|p| p.success);
+    let m: BTreeMap<&str, f64> = now
+        .regression_metrics()
+        .into_iter()
+        .map(|m| (m.name, m.value))
+        .collect();
     let mut rows = vec![CheckRow {
         mode: mode.name().into(),
         metric: "success".into(),
@@ -199,7 +161,7 @@ pub fn compare(mode: Mode, base: &ModeBaseline, now: &Summary) -> Vec<CheckRow> 
         pass: base.success == success,
     }];
     for (name, b) in &base.metrics {
-        let v = m.get(name).copied().unwrap_or(f64::NAN);
+        let v = m.get(name.as_str()).copied().unwrap_or(f64::NAN);
         let both_nan = v.is_nan() && b.value.is_nan();
         rows.push(CheckRow {
             mode: mode.name().into(),
@@ -215,16 +177,13 @@ pub fn compare(mode: Mode, base: &ModeBaseline, now: &Summary) -> Vec<CheckRow> 
 
 /// The readable table of a check (metric, baseline, now, difference, tolerance).
 pub fn table(rows: &[CheckRow]) -> String {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "  {:<9} {:<22} {:>12} {:>12} {:>12} {:>11}  ",
+    let mut out = format!(
+        "  {:<9} {:<22} {:>12} {:>12} {:>12} {:>11}  \n",
         "mode", "metric", "baseline", "now", "difference", "tolerance"
     );
     for r in rows {
-        let _ = writeln!(
-            out,
-            "  {:<9} {:<22} {:>12.5} {:>12.5} {:>+12.5} {:>11.5}  {}",
+        out.push_str(&format!(
+            "  {:<9} {:<22} {:>12.5} {:>12.5} {:>+12.5} {:>11.5}  {}\n",
             r.mode,
             r.metric,
             r.baseline,
@@ -232,29 +191,37 @@ pub fn table(rows: &[CheckRow]) -> String {
             r.now - r.baseline,
             r.tolerance,
             if r.pass { "ok" } else { "FAIL" }
-        );
+        ));
     }
     out
 }
 
 /// Runs `scenario` in the physics with `mode` (no recording) and returns its summary; a run that
 /// stopped early is an error.
-pub fn run_physics(scenario: &crate::Scenario, mode: Mode) -> anyhow::Result<Summary> {
-    let mut run = crate::run::Run::new(scenario.clone(), Some(mode))?;
-    let s = crate::physics::simulate(&mut run, |_, _, _, _| {})?;
-    if let Some(e) = &s.error {
-        anyhow::bail!("{}: {e}", scenario.path.display());
+pub fn run_physics(scenario: &Scenario, mode: Mode) -> Result<Summary> {
+    let mut run = Run::new(scenario, Some(mode))?;
+    let mut plant = plants::build(PlantKind::Physics, &run)?;
+    let s = run.execute(plant.as_mut(), &mut []);
+    match &s.error {
+        Some(e) => Err(Error::Request {
+            path: scenario.path.clone(),
+            message: format!("the {mode} run stopped early: {e}"),
+        }),
+        None => Ok(s),
     }
-    Ok(s)
 }
 
 /// The `fixed` baseline of the comparison: the scenario's K_J profile scaled so that the start's
 /// translational K_c has the trace of K_des (the same stiffness budget, not shaped).
-pub fn same_trace_fixed(scenario: &crate::Scenario) -> anyhow::Result<crate::Scenario> {
-    let cell = scenario.cell()?;
+pub fn same_trace_fixed(scenario: &Scenario) -> Result<Scenario> {
+    let cell = scenario.cell();
     let q0 = scenario.start_configuration(&cell)?;
     let k0 = scenario.joint_stiffness();
-    let k_c = cdsim_controller::stiffness::cartesian_stiffness(&cell.state(&q0).j_rel, &k0, None)?;
+    let k_c = cdsim_controller::stiffness::cartesian_stiffness(&cell.state(&q0).j_rel, &k0, None)
+        .map_err(|cause| Error::Controller {
+            what: format!("{}: K_c at the start", scenario.path.display()),
+            cause,
+        })?;
     let k_des = scenario.k_desired()?;
     let c = k_des.fixed_view::<3, 3>(0, 0).trace() / k_c.fixed_view::<3, 3>(0, 0).trace();
     let mut s = scenario.clone();
@@ -269,4 +236,162 @@ pub fn same_trace_fixed(scenario: &crate::Scenario) -> anyhow::Result<crate::Sce
     }
     s.spec.controller.mode = Mode::Fixed;
     Ok(s)
+}
+
+fn stdout_error(cause: std::io::Error) -> Error {
+    Error::Io {
+        path: "<stdout>".into(),
+        what: "cannot print",
+        cause,
+    }
+}
+
+/// `cdsim bless`: fresh physics runs of `modes` (all when empty) rewrite each scenario's
+/// baseline, printing to `out` what changed.
+pub fn bless(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<()> {
+    let modes: &[Mode] = if modes.is_empty() { &Mode::ALL } else { modes };
+    for path in paths {
+        let scenario = Scenario::load(path)?;
+        let name = scenario.spec.name.clone();
+        let file = baseline_path(path, &name);
+        let old = load(&file, &path.display().to_string()).ok();
+        let settings = serde_json::to_value(&scenario.spec).map_err(|e| Error::Parse {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        let mut new = BaselineFile {
+            format: FORMAT,
+            scenario: name.clone(),
+            rapier_version: rapier3d::VERSION.into(),
+            settings,
+            modes: old.as_ref().map(|o| o.modes.clone()).unwrap_or_default(),
+        };
+        for &mode in modes {
+            let summary = run_physics(&scenario, mode)?;
+            let entry = mode_baseline(&summary);
+            let report = match old.as_ref().and_then(|o| o.modes.get(mode.name())) {
+                Some(prev) => {
+                    let changed: Vec<_> = compare(mode, prev, &summary)
+                        .into_iter()
+                        .filter(|r| r.now.to_bits() != r.baseline.to_bits())
+                        .collect();
+                    if changed.is_empty() {
+                        format!("{name} {mode}: unchanged\n")
+                    } else {
+                        format!("{name} {mode}: changed\n{}", table(&changed))
+                    }
+                }
+                None => format!("{name} {mode}: new baseline\n"),
+            };
+            out.write_all(report.as_bytes()).map_err(stdout_error)?;
+            new.modes.insert(mode.name().into(), entry);
+        }
+        let io = |cause| Error::Io {
+            path: file.clone(),
+            what: "cannot write the baseline",
+            cause,
+        };
+        if let Some(dir) = file.parent() {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let text = serde_json::to_string_pretty(&new)
+            .map_err(std::io::Error::other)
+            .map_err(io)?;
+        std::fs::write(&file, text + "\n").map_err(io)?;
+        writeln!(out, "wrote {}", file.display()).map_err(stdout_error)?;
+    }
+    Ok(())
+}
+
+/// `cdsim check`: fresh physics runs against each scenario's baseline (the `modes` given, or every
+/// mode in the baseline); prints a line per mode and a table per failure; the error lists every
+/// scenario and mode past tolerance.
+pub fn check(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<()> {
+    let mut failed = Vec::new();
+    for path in paths {
+        let scenario = Scenario::load(path)?;
+        let name = scenario.spec.name.clone();
+        let file = baseline_path(path, &name);
+        let shown = path.display().to_string();
+        let base = load(&file, &shown)?;
+        let wanted: Vec<Mode> = if modes.is_empty() {
+            Mode::ALL
+                .into_iter()
+                .filter(|m| base.modes.contains_key(m.name()))
+                .collect()
+        } else {
+            modes.to_vec()
+        };
+        for mode in wanted {
+            let entry = base.modes.get(mode.name()).ok_or_else(|| Error::Baseline {
+                path: file.clone(),
+                message: format!(
+                    "no `{mode}` entry; bless it with `cdsim bless {shown} --mode {mode}`"
+                ),
+            })?;
+            let summary = run_physics(&scenario, mode)?;
+            let rows = compare(mode, entry, &summary);
+            let bad = rows.iter().filter(|r| !r.pass).count();
+            let mut report = if bad == 0 {
+                format!("{name} {mode}: ok\n")
+            } else {
+                format!("{name} {mode}: {bad} metric(s) past tolerance\n")
+            };
+            if bad > 0 {
+                report.push_str(&table(&rows));
+                failed.push(format!("{name} {mode}"));
+            }
+            out.write_all(report.as_bytes()).map_err(stdout_error)?;
+        }
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Request {
+            path: paths.first().cloned().unwrap_or_default(),
+            message: format!("contact-force regression in {}", failed.join(", ")),
+        })
+    }
+}
+
+/// `cdsim compare`: cds_cms, cms_only and the same-trace fixed profile of each scenario in the
+/// physics, as a markdown table; each run's summary is also written to `summaries` if given
+/// (`<scenario>_<label>.json`).
+pub fn compare_modes(
+    paths: &[PathBuf],
+    summaries: Option<&Path>,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let header = "| scenario | mode | e_K final | success | time to insert (s) | peak lateral force (N) |\n|---|---|---|---|---|---|\n";
+    out.write_all(header.as_bytes()).map_err(stdout_error)?;
+    for path in paths {
+        let scenario = Scenario::load(path)?;
+        let runs = [
+            ("cds_cms", "cds_cms", scenario.clone(), Mode::CdsCms),
+            ("cms_only", "cms_only", scenario.clone(), Mode::CmsOnly),
+            (
+                "fixed (same trace)",
+                "fixed_same_trace",
+                same_trace_fixed(&scenario)?,
+                Mode::Fixed,
+            ),
+        ];
+        for (label, file_label, s, mode) in runs {
+            let r = run_physics(&s, mode)?;
+            if let Some(dir) = summaries {
+                r.write(&dir.join(format!("{}_{file_label}.json", scenario.spec.name)))?;
+            }
+            let p = r.physics.clone().unwrap_or_default();
+            let row = format!(
+                "| {} | {label} | {:.1} % | {} | {} | {:.2} |\n",
+                scenario.spec.name,
+                100.0 * r.e_k_final,
+                if p.success { "yes" } else { "no" },
+                p.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
+                p.peak_lateral_force_n
+            );
+            out.write_all(row.as_bytes()).map_err(stdout_error)?;
+        }
+    }
+    Ok(())
 }

@@ -3,22 +3,36 @@
 use std::fmt;
 
 use cdsim_controller::stiffness::{self, ellipse};
-use cdsim_controller::{ARM_DOF, CellVector, DualArmCell, DualArmState, Matrix6, dual_arm};
-use nalgebra::{Dim, Isometry3, Matrix, RawStorage};
+use cdsim_controller::{
+    ARM_DOF, ArmVector, CELL_DOF, CellVector, DualArmState, Matrix6, dual_arm, validate,
+};
 use serde::Serialize;
 
+use crate::error::{Error, Result};
+use crate::report::{homogeneous, rows};
 use crate::scenario::Scenario;
 
-/// A matrix as an array of rows (the JSON form of every matrix cdsim writes).
-pub fn rows<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect()
+/// What `cdsim inspect` is asked to show instead of the scenario's start (rad; N·m/rad).
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// Arm A's joint angles (7).
+    pub q_a: Option<Vec<f64>>,
+    /// Arm B's joint angles (7).
+    pub q_b: Option<Vec<f64>>,
+    /// Joint stiffness of both arms (14, arm A then arm B).
+    pub k_joint: Option<Vec<f64>>,
 }
 
-/// A pose as a 4×4 homogeneous matrix, rows.
-pub fn homogeneous(t: &Isometry3<f64>) -> Vec<Vec<f64>> {
-    rows(&t.to_homogeneous())
+fn arm_override(field: &str, values: &Option<Vec<f64>>, default: ArmVector) -> Result<ArmVector> {
+    let Some(v) = values else {
+        return Ok(default);
+    };
+    let check = validate::length(field, v, ARM_DOF).and_then(|()| validate::finite(field, v));
+    check.map_err(|cause| Error::Controller {
+        what: "command line".into(),
+        cause,
+    })?;
+    Ok(ArmVector::from_column_slice(v))
 }
 
 /// One arm's part of the report.
@@ -83,15 +97,38 @@ pub fn condition_number(state: &DualArmState) -> f64 {
 }
 
 impl InspectReport {
+    /// The report at the scenario's initial joint angles and stiffness, or at `overrides`.
+    pub fn of(scenario: &Scenario, overrides: &Overrides) -> Result<Self> {
+        let (qa0, qb0) = dual_arm::split(&scenario.q_init());
+        let q = dual_arm::join(
+            &arm_override("--q-a", &overrides.q_a, qa0)?,
+            &arm_override("--q-b", &overrides.q_b, qb0)?,
+        );
+        let k = match &overrides.k_joint {
+            None => scenario.joint_stiffness(),
+            Some(v) => {
+                validate::length("--k-joint", v, CELL_DOF)
+                    .and_then(|()| validate::positive("--k-joint", v))
+                    .map_err(|cause| Error::Controller {
+                        what: "command line".into(),
+                        cause,
+                    })?;
+                CellVector::from_column_slice(v)
+            }
+        };
+        Self::new(scenario, &q, &k)
+    }
+
     /// The report at configuration `q` with joint stiffness `k_joint`.
-    pub fn new(
-        scenario: &Scenario,
-        cell: &DualArmCell,
-        q: &CellVector,
-        k_joint: &CellVector,
-    ) -> Result<Self, cdsim_controller::Error> {
+    pub fn new(scenario: &Scenario, q: &CellVector, k_joint: &CellVector) -> Result<Self> {
+        let cell = scenario.cell();
         let state = cell.state(q);
-        let k_c = stiffness::cartesian_stiffness(&state.j_rel, k_joint, None)?;
+        let k_c = stiffness::cartesian_stiffness(&state.j_rel, k_joint, None).map_err(|cause| {
+            Error::Controller {
+                what: format!("{}: cannot map the joint stiffness", scenario.path.display()),
+                cause,
+            }
+        })?;
         let (qa, qb) = dual_arm::split(q);
         let arm = |q: &cdsim_controller::ArmVector, s: &cdsim_controller::ChainState| ArmReport {
             q: q.iter().copied().collect(),

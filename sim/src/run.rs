@@ -1,90 +1,61 @@
-//! The closed loop: scenario → cell → each tick (sense → controller → plant → record) → summary.
+//! The closed loop, once for every plant: each tick the controller reads the last sample, the
+//! plant advances, the events are detected, and every observer sees `(tick, output, sample)`.
 //!
-//! The plant is where the commands go: [`KinematicPlant`] integrates them exactly (no physics);
-//! the rapier world is the other plant.
+//! ```text
+//! scenario ─► Run::new ─► each tick: sample → controller → plant.advance → events → observers
+//!                                                                       └► Summary::build
+//! ```
 
 use std::time::Instant;
 
-use cdsim_controller::controller::{CdsController, ControlInput, ControlOutput, Mode};
+use cdsim_controller::controller::{CdsController, ControlInput, Mode};
 use cdsim_controller::stiffness::{cartesian_stiffness, stiffness_error};
-use cdsim_controller::{CellVector, Matrix6};
+use cdsim_controller::Matrix6;
 
+use crate::error::{Error, Result};
+use crate::events::InsertionEvents;
+use crate::metrics::control::ControlMetrics;
+use crate::metrics::insertion::InsertionMetrics;
+use crate::observer::{Observer, Tick};
+use crate::plant::Plant;
 use crate::scenario::Scenario;
-use crate::summary::{self, FinalState, MetricsAccumulator, Summary};
+use crate::summary::{FinalState, RunInfo, Summary};
 use crate::trajectory::InsertionTrajectory;
 
-/// What the controller commands go to.
-pub trait Plant {
-    /// `"kinematic"` or `"physics"`.
-    fn name(&self) -> &'static str;
-    /// Measured joint angles `[q_A; q_B]`.
-    fn measure(&self) -> CellVector;
-    /// Applies one tick's commands and advances the plant by `dt`.
-    fn advance(&mut self, cmd: &ControlOutput, dt: f64) -> Result<(), String>;
-}
-
-/// Exact integration of the commands: the arms are where they are told to be.
-#[derive(Clone, Debug)]
-pub struct KinematicPlant {
-    q: CellVector,
-}
-
-impl KinematicPlant {
-    /// Starts at `q0`.
-    pub fn new(q0: CellVector) -> Self {
-        Self { q: q0 }
-    }
-}
-
-impl Plant for KinematicPlant {
-    fn name(&self) -> &'static str {
-        "kinematic"
-    }
-
-    fn measure(&self) -> CellVector {
-        self.q
-    }
-
-    fn advance(&mut self, cmd: &ControlOutput, _dt: f64) -> Result<(), String> {
-        self.q = cmd.q_cmd;
-        Ok(())
-    }
-}
-
 /// A run's fixed inputs: the controller, the references and the timing.
+#[derive(Clone, Debug)]
 pub struct Run {
     pub scenario: Scenario,
     pub controller: CdsController,
     pub trajectory: InsertionTrajectory,
     pub object_position: nalgebra::Vector3<f64>,
     pub k_desired: Matrix6,
+    /// Number of control ticks (default: `task.duration` at the control rate).
     pub steps: u64,
 }
 
 impl Run {
     /// Prepares a run of `scenario`, with `mode` overriding the scenario's.
-    pub fn new(scenario: Scenario, mode: Option<Mode>) -> anyhow::Result<Self> {
-        let path = scenario.path.display().to_string();
-        let cell = scenario.cell()?;
-        let mut config = scenario
-            .controller_config()
-            .map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+    pub fn new(scenario: &Scenario, mode: Option<Mode>) -> Result<Self> {
+        let cell = scenario.cell();
+        let mut config = scenario.spec.controller;
         if let Some(mode) = mode {
             config.mode = mode;
         }
-        let k_desired = scenario
-            .k_desired()
-            .map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+        let k_desired = scenario.k_desired()?;
         let q0 = scenario.start_configuration(&cell)?;
         let state = cell.state(&q0);
-        let axis = nalgebra::Vector3::ith(scenario.spec.object.hole_axis.index(), 1.0);
-        let trajectory = InsertionTrajectory::new(state.t_obj_tool, axis, &scenario.spec.task);
+        let trajectory =
+            InsertionTrajectory::new(state.t_obj_tool, scenario.hole_axis(), &scenario.spec.task);
         let object_position = state.t_world_obj.translation.vector;
         let controller = CdsController::new(cell, config, &q0, &scenario.joint_stiffness())
-            .map_err(|e| anyhow::anyhow!("{path}: start configuration: {e}"))?;
-        let steps = (scenario.spec.task.duration / config.dt).round() as u64;
+            .map_err(|cause| Error::Controller {
+                what: format!("{}: start configuration", scenario.path.display()),
+                cause,
+            })?;
+        let steps = (scenario.spec.task.duration / config.dt()).round() as u64;
         Ok(Self {
-            scenario,
+            scenario: scenario.clone(),
             controller,
             trajectory,
             object_position,
@@ -93,59 +64,95 @@ impl Run {
         })
     }
 
-    /// Runs the loop on `plant`; `on_tick` sees every tick (for recording and progress). Stops
-    /// early on a controller or plant error, which the summary then reports.
-    pub fn execute<P: Plant>(
-        &mut self,
-        plant: &mut P,
-        mut on_tick: impl FnMut(u64, f64, &ControlOutput, &P),
-    ) -> Summary {
+    /// The control period (s).
+    pub fn dt(&self) -> f64 {
+        self.controller.config().dt()
+    }
+
+    /// Runs the loop on `plant`, every tick shown to `observers` in order. Stops early on a
+    /// controller, plant or observer error, which the summary then reports.
+    pub fn execute(&mut self, plant: &mut dyn Plant, observers: &mut [&mut dyn Observer]) -> Summary {
         let cfg = *self.controller.config();
-        let rate_hz = 1.0 / cfg.dt;
+        let dt = cfg.dt();
         let task = &self.scenario.spec.task;
-        let mut metrics = MetricsAccumulator::new(
-            rate_hz,
+        let start = plant.sample();
+        let mut control = ControlMetrics::new(
+            cfg.rate_hz,
             task.sample_rate_hz,
             task.hold,
-            plant.measure(),
+            start.q,
             self.controller.k_cms(),
         );
+        let mut insertion = start
+            .contact
+            .is_some()
+            .then(|| InsertionMetrics::new(start, self.scenario.hole_axis(), dt));
+        let mut detector = InsertionEvents::new(&self.scenario);
+        let mut events = Vec::new();
+        let mut q_measured = start.q;
+        let plant_name = plant.name();
         let zero = Matrix6::zeros();
         let started = Instant::now();
         let mut error = None;
-        for step in 0..self.steps {
-            let t = step as f64 * cfg.dt;
+        'ticks: for step in 0..self.steps {
+            let t_control = step as f64 * dt;
             let input = ControlInput {
-                q_measured: plant.measure(),
+                q_measured,
                 object_position: self.object_position,
-                relative: self.trajectory.sample(t),
+                relative: self.trajectory.sample(t_control),
                 k_desired: self.k_desired,
                 k_desired_rate: zero,
             };
             let out = match self.controller.tick(&input) {
                 Ok(out) => out,
                 Err(e) => {
-                    error = Some(format!("controller at t = {t:.4} s: {e}"));
+                    error = Some(format!("controller at t = {t_control:.4} s: {e}"));
                     break;
                 }
             };
-            metrics.tick(t, &out);
-            if let Err(e) = plant.advance(&out, cfg.dt) {
-                error = Some(format!("{} plant at t = {t:.4} s: {e}", plant.name()));
-                break;
+            let sample = match plant.advance(&out, dt) {
+                Ok(sample) => sample,
+                Err(e) => {
+                    error = Some(format!("{plant_name} plant at t = {t_control:.4} s: {e}"));
+                    break;
+                }
+            };
+            let t = t_control + dt;
+            let tip = detector.tip(sample);
+            events.clear();
+            detector.detect(t, sample, &tip, &mut events);
+            let tick = Tick {
+                step,
+                t_control,
+                t,
+                tip,
+                events: &events,
+            };
+            let builtin: [Option<&mut dyn Observer>; 2] = [
+                Some(&mut control),
+                insertion.as_mut().map(|m| m as &mut dyn Observer),
+            ];
+            for o in builtin.into_iter().flatten().chain(observers.iter_mut().map(|o| &mut **o)) {
+                if let Err(e) = o.observe(&tick, &out, sample) {
+                    error = Some(format!("at t = {t:.4} s: {e}"));
+                    break 'ticks;
+                }
             }
-            on_tick(step, t, &out, plant);
+            q_measured = sample.q;
         }
         let wall = started.elapsed().as_secs_f64();
-        let last = self.final_state();
-        summary::build(
-            &self.scenario.spec.name,
-            cfg.mode,
-            plant.name(),
-            rate_hz,
-            &self.k_desired,
-            &metrics,
-            &last,
+        let info = RunInfo {
+            scenario: self.scenario.spec.name.clone(),
+            mode: cfg.mode,
+            plant: plant_name,
+            rate_hz: cfg.rate_hz,
+            k_des: self.k_desired,
+        };
+        Summary::build(
+            &info,
+            &control,
+            insertion.map(|m| m.summary),
+            &self.final_state(),
             error,
             wall,
         )
@@ -163,6 +170,8 @@ impl Run {
             k_cms: self.controller.k_cms(),
             k_c,
             e_k: stiffness_error(&k_c, &self.k_desired),
+            t_world_obj: state.t_world_obj,
+            t_world_tool: state.t_world_tool,
         }
     }
 }

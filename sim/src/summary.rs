@@ -1,24 +1,18 @@
-//! The run summary (one JSON object) and the accumulator that builds it tick by tick.
+//! The run summary (one JSON object): built once at the end of a run from the metrics that
+//! observed it and the controller's final state.
 
 use std::fmt;
 use std::path::Path;
 
-use cdsim_controller::controller::{ControlOutput, Mode};
+use cdsim_controller::controller::Mode;
 use cdsim_controller::{ARM_DOF, CellVector, Matrix6};
 use serde::Serialize;
 
-use crate::inspect::rows;
-
-/// Sampled time series (at `rate_hz`).
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct TimeSeries {
-    pub rate_hz: f64,
-    pub t: Vec<f64>,
-    #[serde(rename = "e_K")]
-    pub e_k: Vec<f64>,
-    pub k_cms1: Vec<f64>,
-    pub k_cms2: Vec<f64>,
-}
+use crate::error::{Error, Result};
+use crate::metrics::control::{ControlMetrics, TimeSeries};
+use crate::metrics::insertion::InsertionSummary;
+use crate::metrics::regression::RegressionMetric;
+use crate::report::rows;
 
 /// Everything that depends on the machine's speed (kept apart so that summaries compare exactly).
 #[derive(Clone, Debug, Default, Serialize)]
@@ -72,18 +66,36 @@ pub struct Summary {
     pub time_series: TimeSeries,
     /// Insertion and contact metrics (physics plant only).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
-    pub physics: Option<crate::physics::metrics::InsertionSummary>,
+    pub physics: Option<InsertionSummary>,
     pub timing: Timing,
 }
 
 impl Summary {
     /// Writes the summary as pretty JSON.
-    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let io = |cause| Error::Io {
+            path: path.to_owned(),
+            what: "cannot write the summary",
+            cause,
+        };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)?;
+            std::fs::create_dir_all(dir).map_err(io)?;
         }
-        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        std::fs::write(path, text + "\n")
+        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other).map_err(io)?;
+        std::fs::write(path, text + "\n").map_err(io)
+    }
+
+    /// The metrics a contact-force baseline pins (physics summaries), with their tolerances.
+    pub fn regression_metrics(&self) -> Vec<RegressionMetric> {
+        let mut m = self
+            .physics
+            .as_ref()
+            .map(InsertionSummary::regression_metrics)
+            .unwrap_or_default();
+        m.push(RegressionMetric::new("e_K_final", self.e_k_final, 0.005, 0.0));
+        m.push(RegressionMetric::new("k_cms1_final", self.k_cms_final[0], 0.0, 0.02));
+        m.push(RegressionMetric::new("k_cms2_final", self.k_cms_final[1], 0.0, 0.02));
+        m
     }
 }
 
@@ -206,119 +218,6 @@ impl fmt::Display for Summary {
     }
 }
 
-/// Accumulates the per-tick quantities of a run.
-#[derive(Clone, Debug)]
-pub struct MetricsAccumulator {
-    sample_every: u64,
-    hold_until: f64,
-    q0: CellVector,
-    pub e_k_initial: f64,
-    pub e_k_min: f64,
-    pub k_cms_initial: [f64; 2],
-    pub object_drift: f64,
-    pub rel_m: f64,
-    pub rel_rad: f64,
-    pub rel_hold_m: f64,
-    pub rel_hold_rad: f64,
-    pub excursion: f64,
-    pub limit_ticks: u64,
-    pub steps: u64,
-    pub series: TimeSeries,
-    pub warnings: Vec<String>,
-    warned_tracking: bool,
-    warned_rank: bool,
-    warned_speed: bool,
-}
-
-/// Relative-pose error beyond which the tracking is reported as lost (m).
-pub const TRACKING_WARNING_M: f64 = 1e-3;
-
-impl MetricsAccumulator {
-    /// `rate_hz`: control rate; `sample_hz`: rate of the time series; `hold_until`: end of the hold
-    /// phase (s).
-    pub fn new(
-        rate_hz: f64,
-        sample_hz: f64,
-        hold_until: f64,
-        q0: CellVector,
-        k_cms0: [f64; 2],
-    ) -> Self {
-        let sample_every = (rate_hz / sample_hz).round().max(1.0) as u64;
-        Self {
-            sample_every,
-            hold_until,
-            q0,
-            e_k_initial: f64::NAN,
-            e_k_min: f64::INFINITY,
-            k_cms_initial: k_cms0,
-            object_drift: 0.0,
-            rel_m: 0.0,
-            rel_rad: 0.0,
-            rel_hold_m: 0.0,
-            rel_hold_rad: 0.0,
-            excursion: 0.0,
-            limit_ticks: 0,
-            steps: 0,
-            series: TimeSeries {
-                rate_hz: rate_hz / sample_every as f64,
-                ..Default::default()
-            },
-            warnings: Vec::new(),
-            warned_tracking: false,
-            warned_rank: false,
-            warned_speed: false,
-        }
-    }
-
-    /// Records one tick at time `t` (the state the controller saw, before its update).
-    pub fn tick(&mut self, t: f64, out: &ControlOutput) {
-        let d = &out.diagnostics;
-        if self.steps == 0 {
-            self.e_k_initial = d.e_k;
-        }
-        self.e_k_min = self.e_k_min.min(d.e_k);
-        self.object_drift = self.object_drift.max(d.object_error.norm());
-        let em = d.relative_error.fixed_rows::<3>(0).norm();
-        let er = d.relative_error.fixed_rows::<3>(3).norm();
-        self.rel_m = self.rel_m.max(em);
-        self.rel_rad = self.rel_rad.max(er);
-        if t < self.hold_until {
-            self.rel_hold_m = self.rel_hold_m.max(em);
-            self.rel_hold_rad = self.rel_hold_rad.max(er);
-        }
-        self.excursion = self.excursion.max((out.q_cmd - self.q0).amax());
-        self.limit_ticks += u64::from(d.limit_active);
-        if em > TRACKING_WARNING_M && !self.warned_tracking {
-            self.warned_tracking = true;
-            self.warnings.push(format!(
-                "t = {t:.3} s: relative pose error {:.2} mm: the trajectory may leave the workspace (DLS keeps running)",
-                em * 1e3
-            ));
-        }
-        if d.task_rank < 9 && !self.warned_rank {
-            self.warned_rank = true;
-            self.warnings.push(format!(
-                "t = {t:.3} s: [J_1; J_R] lost rank ({}): singular configuration, damped least squares",
-                d.task_rank
-            ));
-        }
-        if d.task_scale < 1.0 && !self.warned_speed {
-            self.warned_speed = true;
-            self.warnings.push(format!(
-                "t = {t:.3} s: the tasks alone exceed the joint speed cap; slowed by {:.2}",
-                d.task_scale
-            ));
-        }
-        if self.steps.is_multiple_of(self.sample_every) {
-            self.series.t.push(t);
-            self.series.e_k.push(d.e_k);
-            self.series.k_cms1.push(out.k_cms[0]);
-            self.series.k_cms2.push(out.k_cms[1]);
-        }
-        self.steps += 1;
-    }
-}
-
 /// The final state a summary reports.
 #[derive(Clone, Debug)]
 pub struct FinalState {
@@ -327,61 +226,68 @@ pub struct FinalState {
     pub k_cms: [f64; 2],
     pub k_c: Matrix6,
     pub e_k: f64,
+    /// Σ_obj and Σ_T in the world at `q`.
+    pub t_world_obj: nalgebra::Isometry3<f64>,
+    pub t_world_tool: nalgebra::Isometry3<f64>,
 }
 
-/// Builds the summary from the accumulated metrics and the final state.
-#[allow(clippy::too_many_arguments)]
-pub fn build(
-    scenario: &str,
-    mode: Mode,
-    plant: &'static str,
-    rate_hz: f64,
-    k_des: &Matrix6,
-    m: &MetricsAccumulator,
-    last: &FinalState,
-    error: Option<String>,
-    wall_time_s: f64,
-) -> Summary {
-    let duration_s = m.steps as f64 / rate_hz;
-    Summary {
-        scenario: scenario.to_owned(),
-        mode,
-        plant,
-        duration_s,
-        control_rate_hz: rate_hz,
-        e_k_initial: m.e_k_initial,
-        e_k_final: last.e_k,
-        e_k_min: m.e_k_min.min(last.e_k),
-        k_cms_initial: m.k_cms_initial,
-        k_cms_final: last.k_cms,
-        q_a_final: last.q.iter().take(ARM_DOF).copied().collect(),
-        q_b_final: last.q.iter().skip(ARM_DOF).copied().collect(),
-        k_joint_final: last.k_joint.iter().copied().collect(),
-        k_c_final: rows(&last.k_c),
-        k_des: rows(k_des),
-        object_position_drift_m: m.object_drift,
-        relative_pose_error_m: m.rel_m,
-        relative_pose_error_rad: m.rel_rad,
-        relative_pose_error_hold_m: m.rel_hold_m,
-        relative_pose_error_hold_rad: m.rel_hold_rad,
-        max_joint_excursion_rad: m.excursion,
-        joint_limit_active_fraction: if m.steps > 0 {
-            m.limit_ticks as f64 / m.steps as f64
-        } else {
-            0.0
-        },
-        steps: m.steps,
-        warnings: m.warnings.clone(),
-        error,
-        time_series: m.series.clone(),
-        physics: None,
-        timing: Timing {
-            wall_time_s,
-            real_time_factor: if wall_time_s > 0.0 {
-                duration_s / wall_time_s
-            } else {
-                0.0
+/// What a run was, for its summary.
+#[derive(Clone, Debug)]
+pub struct RunInfo {
+    pub scenario: String,
+    pub mode: Mode,
+    pub plant: &'static str,
+    pub rate_hz: f64,
+    pub k_des: Matrix6,
+}
+
+impl Summary {
+    /// Builds the summary from the metrics that observed the run and its final state.
+    pub fn build(
+        info: &RunInfo,
+        m: &ControlMetrics,
+        physics: Option<InsertionSummary>,
+        last: &FinalState,
+        error: Option<String>,
+        wall_time_s: f64,
+    ) -> Summary {
+        let duration_s = m.steps as f64 / info.rate_hz;
+        Summary {
+            scenario: info.scenario.clone(),
+            mode: info.mode,
+            plant: info.plant,
+            duration_s,
+            control_rate_hz: info.rate_hz,
+            e_k_initial: m.e_k_initial,
+            e_k_final: last.e_k,
+            e_k_min: m.e_k_min.min(last.e_k),
+            k_cms_initial: m.k_cms_initial,
+            k_cms_final: last.k_cms,
+            q_a_final: last.q.iter().take(ARM_DOF).copied().collect(),
+            q_b_final: last.q.iter().skip(ARM_DOF).copied().collect(),
+            k_joint_final: last.k_joint.iter().copied().collect(),
+            k_c_final: rows(&last.k_c),
+            k_des: rows(&info.k_des),
+            object_position_drift_m: m.object_drift,
+            relative_pose_error_m: m.rel_m,
+            relative_pose_error_rad: m.rel_rad,
+            relative_pose_error_hold_m: m.rel_hold_m,
+            relative_pose_error_hold_rad: m.rel_hold_rad,
+            max_joint_excursion_rad: m.excursion,
+            joint_limit_active_fraction: m.limit_active_fraction(),
+            steps: m.steps,
+            warnings: m.warnings.clone(),
+            error,
+            time_series: m.series.clone(),
+            physics,
+            timing: Timing {
+                wall_time_s,
+                real_time_factor: if wall_time_s > 0.0 {
+                    duration_s / wall_time_s
+                } else {
+                    0.0
+                },
             },
-        },
+        }
     }
 }

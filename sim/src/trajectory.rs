@@ -5,7 +5,7 @@ use cdsim_controller::Vector6;
 use cdsim_controller::controller::RelativeTarget;
 use nalgebra::{Isometry3, Translation3, Vector3};
 
-use crate::scenario::TaskSpec;
+use crate::spec::TaskSpec;
 
 /// Hold, then a straight insertion stroke along the hole axis.
 #[derive(Clone, Copy, Debug)]

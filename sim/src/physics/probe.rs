@@ -9,7 +9,11 @@ use rapier3d::prelude::{Real, Vector};
 use serde::Serialize;
 
 use super::world::CellWorld;
-use crate::run::{KinematicPlant, Run};
+use crate::error::{Error, Result};
+use crate::kinematic::KinematicPlant;
+use crate::plant::ContactReading;
+use crate::report::rows;
+use crate::run::Run;
 use crate::scenario::Scenario;
 
 /// Probe magnitudes and timing.
@@ -74,35 +78,42 @@ pub fn probe_stiffness(
     scenario: &Scenario,
     at_time: f64,
     opts: &ProbeOptions,
-) -> anyhow::Result<ProbeResult> {
-    let path = scenario.path.display().to_string();
-    let mut run = Run::new(scenario.clone(), None)?;
-    let dt = run.controller.config().dt;
+) -> Result<ProbeResult> {
+    let request = |message: String| Error::Request {
+        path: scenario.path.clone(),
+        message,
+    };
+    let mut run = Run::new(scenario, None)?;
+    let dt = run.dt();
     if at_time.is_nan() || at_time < 0.0 || at_time > scenario.spec.task.duration {
-        anyhow::bail!(
-            "{path}: --at-time {at_time} s is outside the run [0, {}] s",
+        return Err(request(format!(
+            "--at-time {at_time} s is outside the run [0, {}] s",
             scenario.spec.task.duration
-        );
+        )));
     }
     run.steps = (at_time / dt).round() as u64;
-    let mut plant = KinematicPlant::new(*run.controller.q_ref());
-    let summary = run.execute(&mut plant, |_, _, _, _| {});
+    let mut plant = KinematicPlant::new(run.controller.cell().clone(), *run.controller.q_ref());
+    let summary = run.execute(&mut plant, &mut []);
     if let Some(e) = summary.error {
-        anyhow::bail!("{path}: the run stopped before {at_time} s: {e}");
+        return Err(request(format!("the run stopped before {at_time} s: {e}")));
     }
     let q: CellVector = *run.controller.q_ref();
     let k = run.controller.k_joint();
     let cell = run.controller.cell().clone();
     let state = cell.state(&q);
-    let axis = Vector3::ith(scenario.spec.object.hole_axis.index(), 1.0);
+    let axis = scenario.hole_axis();
     let depth = -state.t_obj_tool.translation.vector.dot(&axis);
     if depth > -0.002 {
-        anyhow::bail!(
-            "{path}: at t = {at_time} s the peg tip is {:.1} mm from the mouth: the probe needs it out of contact (use a time in the hold phase)",
+        return Err(request(format!(
+            "at t = {at_time} s the peg tip is {:.1} mm from the mouth: the probe needs it out of contact (use a time in the hold phase)",
             -1e3 * depth
-        );
+        )));
     }
-    let k_c = cartesian_stiffness(&state.j_rel, &k, None)?;
+    let k_c = cartesian_stiffness(&state.j_rel, &k, None).map_err(|cause| Error::Controller {
+        what: format!("{}: K_c at t = {at_time} s", scenario.path.display()),
+        cause,
+    })?;
+    let mut reading = ContactReading::default();
 
     let steps = (opts.settle_s / dt).round() as usize;
     let avg_from = steps - (opts.average_s / dt).round().max(1.0) as usize;
@@ -110,16 +121,7 @@ pub fn probe_stiffness(
     for (axis_i, pair) in displacement.iter_mut().enumerate() {
         for (sign_i, slot) in pair.iter_mut().enumerate() {
             let sign = if sign_i == 0 { 1.0 } else { -1.0 };
-            let s = &scenario.spec;
-            let mut world = CellWorld::new(
-                &scenario.urdf_path(),
-                &cell,
-                &q,
-                &s.physics,
-                &s.peg,
-                &s.hole,
-                s.object.hole_axis.index(),
-            )?;
+            let mut world = CellWorld::new(scenario, &cell, &q)?;
             world.set_impedance(&q, &k);
             let (obj0, tool0) = world.object_and_tool();
             let rest = obj0.inverse() * tool0;
@@ -139,11 +141,11 @@ pub fn probe_stiffness(
             let mut sum = Vector6::zeros();
             for step in 0..steps {
                 world.set_impedance(&q, &k);
-                world.advance(dt).map_err(|e| {
-                    anyhow::anyhow!(
-                        "{path}: probe {axis_i}{}: {e}",
+                world.advance(dt, &mut reading).map_err(|e| {
+                    request(format!(
+                        "probe {axis_i}{}: {e}",
                         if sign > 0.0 { '+' } else { '-' }
-                    )
+                    ))
                 })?;
                 if step >= avg_from {
                     let (obj, tool) = world.object_and_tool();
@@ -162,7 +164,7 @@ pub fn probe_stiffness(
     }
     let x_inv = x
         .try_inverse()
-        .ok_or_else(|| anyhow::anyhow!("{path}: the probe displacements are singular"))?;
+        .ok_or_else(|| request("the probe displacements are singular".into()))?;
     let k_meas = f * x_inv;
     let relative_error = (k_meas - k_c).norm() / k_c.norm();
     let asymmetry = (k_meas - k_meas.transpose()).norm() / k_meas.norm();
@@ -171,9 +173,35 @@ pub fn probe_stiffness(
         at_time_s: at_time,
         q: q.iter().copied().collect(),
         k_joint: k.iter().copied().collect(),
-        k_meas: crate::inspect::rows(&k_meas),
-        k_c: crate::inspect::rows(&k_c),
+        k_meas: rows(&k_meas),
+        k_c: rows(&k_c),
         relative_error,
         asymmetry,
     })
+}
+
+impl std::fmt::Display for ProbeResult {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let show = |f: &mut std::fmt::Formatter<'_>, name: &str, m: &[Vec<f64>]| {
+            writeln!(f, "{name}:")?;
+            for row in m {
+                let cells: String = row.iter().map(|v| format!("{v:>10.2}")).collect();
+                writeln!(f, "  {cells}")?;
+            }
+            Ok(())
+        };
+        writeln!(
+            f,
+            "{} at t = {} s (rows/cols [x y z rx ry rz] of Σ_obj)",
+            self.scenario, self.at_time_s
+        )?;
+        show(f, "K_meas (physics)", &self.k_meas)?;
+        show(f, "K_c (Eq. 3)", &self.k_c)?;
+        writeln!(
+            f,
+            "‖K_meas − K_c‖_F / ‖K_c‖_F = {:.2} %   (asymmetry of K_meas {:.2} %)",
+            100.0 * self.relative_error,
+            100.0 * self.asymmetry
+        )
+    }
 }

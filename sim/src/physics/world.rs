@@ -1,109 +1,20 @@
-//! Building and stepping the rapier world of the dual-arm cell.
+//! The rapier world of the dual-arm cell: both arms, the block on arm A, the peg on arm B; the
+//! joint impedance; stepping with the F/T sensor read at every substep.
 
-use std::path::Path;
+use std::path::PathBuf;
 
-use cdsim_controller::controller::ControlOutput;
 use cdsim_controller::{ARM_DOF, CELL_DOF, CellVector, DualArmCell};
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
-use serde::{Deserialize, Serialize};
 
-use super::scene::{self, HoleSpec, PegSpec};
-use super::sensor::{self, ContactSample, Wrench};
-use super::{from_pose, to_pose};
-use crate::run::Plant;
-
-/// `[physics]`: integration and contact settings. The defaults hold the 0.2 mm radial clearance of
-/// the default peg (tested in `tests/physics.rs`).
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PhysicsSpec {
-    /// Physics steps per control tick (each with one solver iteration).
-    pub substeps: usize,
-    /// Damping ratio ζ of the joint impedance (the paper's D_i). A negative value is accepted
-    /// and is unstable on purpose: it exists to exercise the divergence handling.
-    pub damping_ratio: f64,
-    /// Friction coefficient of peg and hole (μ).
-    pub friction: f64,
-    /// Contact prediction distance, m (rapier's default 2 cm is far too coarse here).
-    pub prediction_distance: f64,
-    /// Penetration the solver leaves uncorrected, m.
-    pub allowed_penetration: f64,
-    /// Natural frequency of contact softness, Hz.
-    pub contact_frequency_hz: f64,
-    /// Damping ratio of contact softness.
-    pub contact_damping_ratio: f64,
-    /// Joint speed above which the simulation counts as diverged, rad/s.
-    pub max_joint_speed: f64,
-}
-
-impl Default for PhysicsSpec {
-    fn default() -> Self {
-        Self {
-            substeps: 4,
-            damping_ratio: 0.7,
-            friction: 0.4,
-            prediction_distance: 0.002,
-            allowed_penetration: 5e-5,
-            contact_frequency_hz: 240.0,
-            contact_damping_ratio: 1.0,
-            max_joint_speed: 20.0,
-        }
-    }
-}
-
-impl PhysicsSpec {
-    /// Rejects non-finite or out-of-range settings, naming the field.
-    pub fn check(&self) -> cdsim_controller::Result<()> {
-        use cdsim_controller::validate;
-        validate::finite("physics.damping_ratio", &[self.damping_ratio])?;
-        validate::positive(
-            "physics",
-            &[
-                self.prediction_distance,
-                self.allowed_penetration,
-                self.contact_frequency_hz,
-                self.contact_damping_ratio,
-                self.max_joint_speed,
-            ],
-        )
-        .map_err(|e| cdsim_controller::Error::Invalid {
-            field: "physics".into(),
-            message: format!(
-                "prediction_distance, allowed_penetration, contact_frequency_hz, contact_damping_ratio and max_joint_speed must be finite and > 0 ({e})"
-            ),
-        })?;
-        if self.substeps == 0 || self.substeps > 100 {
-            return Err(cdsim_controller::Error::Invalid {
-                field: "physics.substeps".into(),
-                message: format!("{} is not in 1..=100", self.substeps),
-            });
-        }
-        if !(self.friction >= 0.0 && self.friction.is_finite()) {
-            return Err(cdsim_controller::Error::Invalid {
-                field: "physics.friction".into(),
-                message: format!("{} must be finite and ≥ 0", self.friction),
-            });
-        }
-        Ok(())
-    }
-}
-
-/// Rapier handles of one arm.
-#[derive(Clone, Debug)]
-pub struct ArmHandles {
-    /// Index of the arm's multibody.
-    pub multibody: MultibodyIndex,
-    /// Multibody link id of the child link of each revolute joint (controller order).
-    pub links: [usize; ARM_DOF],
-    /// Generalised-coordinate index of each revolute joint.
-    pub dofs: [usize; ARM_DOF],
-    /// Every rigid body of the arm, with its URDF link name.
-    pub bodies: Vec<(String, RigidBodyHandle)>,
-    /// The flange body.
-    pub flange: RigidBodyHandle,
-}
+use super::arm::{ArmHandles, load_arm};
+use super::convert::{from_pose, mat3, rotation_matrix, to_pose};
+use super::sensor;
+use crate::error::{Error, Result};
+use crate::plant::ContactReading;
+use crate::scenario::Scenario;
+use crate::scene;
+use crate::spec::PhysicsSpec;
 
 /// The rapier world of the cell and where everything is in it.
 pub struct CellWorld {
@@ -112,160 +23,23 @@ pub struct CellWorld {
     pub peg: ColliderHandle,
     pub block: Vec<ColliderHandle>,
     pub spec: PhysicsSpec,
-    pub peg_spec: PegSpec,
-    pub hole_spec: HoleSpec,
-    pub hole_axis: usize,
+    /// Peg length (m): the sensor face sits this far behind the tip.
+    pub peg_length: f64,
     pub t_flange_obj: Isometry3<f64>,
     pub t_flange_tool: Isometry3<f64>,
     /// Physics steps taken.
     pub steps: u64,
-}
-
-/// Why the world could not be built.
-#[derive(Debug, thiserror::Error)]
-pub enum WorldError {
-    #[error("{path}: cannot load URDF for the physics: {message}")]
-    Urdf { path: String, message: String },
-    #[error("{0}")]
-    Geometry(String),
-}
-
-fn load_arm(
-    world: &mut PhysicsWorld,
-    robot: &urdf_rs::Robot,
-    urdf_path: &Path,
-    t_world_base: &Isometry3<f64>,
-    cell_chain: &cdsim_controller::SerialChain,
-    q0: &[f64],
-) -> Result<ArmHandles, WorldError> {
-    let options = UrdfLoaderOptions {
-        make_roots_fixed: true,
-        shift: to_pose(t_world_base),
-        squeeze_empty_fixed_links: false,
-        // The controller moves the springs' rest angles every tick: an arm must never sleep.
-        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
-        ..Default::default()
-    };
-    let loaded =
-        UrdfRobot::from_robot(robot, options, urdf_path.parent().unwrap_or(Path::new(".")));
-    let handles = loaded.insert_using_multibody_joints(
-        &mut world.bodies,
-        &mut world.colliders,
-        &mut world.multibody_joints,
-        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-    );
-    let bodies: Vec<(String, RigidBodyHandle)> = robot
-        .links
-        .iter()
-        .zip(&handles.links)
-        .map(|(l, h)| (l.name.clone(), h.body))
-        .collect();
-    let body_of = |link: &str| {
-        bodies
-            .iter()
-            .find(|(n, _)| n == link)
-            .map(|(_, h)| *h)
-            .ok_or_else(|| WorldError::Urdf {
-                path: urdf_path.display().to_string(),
-                message: format!("link `{link}` has no rigid body"),
-            })
-    };
-    let flange = body_of(&cell_chain.tip_link)?;
-    // Exact gravity compensation: no arm body feels gravity.
-    for (_, h) in &bodies {
-        world.bodies[*h].set_gravity_scale(0.0, true);
-    }
-    let link_id = |world: &PhysicsWorld, body: RigidBodyHandle| {
-        world.multibody_joints.rigid_body_link(body).copied()
-    };
-    let Some(root) = link_id(world, flange) else {
-        return Err(WorldError::Urdf {
-            path: urdf_path.display().to_string(),
-            message: "the flange is not part of a multibody".into(),
-        });
-    };
-    let mut links = [0; ARM_DOF];
-    for (i, joint) in cell_chain.joints.iter().enumerate() {
-        let child = robot
-            .joints
-            .iter()
-            .find(|j| j.name == joint.name)
-            .map(|j| j.child.link.clone())
-            .unwrap_or_default();
-        let id = link_id(world, body_of(&child)?).ok_or_else(|| WorldError::Urdf {
-            path: urdf_path.display().to_string(),
-            message: format!("joint `{}` is not a multibody joint", joint.name),
-        })?;
-        links[i] = id.id;
-    }
-    let (bodies_set, mbs) = (&mut world.bodies, &mut world.multibody_joints);
-    let mb = mbs
-        .get_multibody_mut(root.multibody)
-        .expect("the multibody of a link exists");
-    // The first forward kinematics collapses the fixed root's free DoFs.
-    mb.forward_kinematics(bodies_set, true);
-    let dofs: [usize; ARM_DOF] = std::array::from_fn(|i| {
-        mb.link(links[i])
-            .expect("link id from rapier")
-            .assembly_id()
-    });
-    let mut disp = vec![0.0; mb.ndofs()];
-    for i in 0..ARM_DOF {
-        disp[dofs[i]] = q0[i] as Real;
-    }
-    mb.apply_displacements(&disp);
-    mb.forward_kinematics(bodies_set, true);
-    mb.update_rigid_bodies(bodies_set, true);
-    // Replace rapier's default 0.1 damping: the impedance sets it every tick.
-    mb.damping_mut().fill(0.0);
-    Ok(ArmHandles {
-        multibody: root.multibody,
-        links,
-        dofs,
-        bodies,
-        flange,
-    })
+    /// The scenario file, for messages.
+    source: PathBuf,
 }
 
 impl CellWorld {
-    /// Builds the world: both arms at `q0`, the block on arm A's flange, the peg on arm B's.
-    pub fn new(
-        urdf_path: &Path,
-        cell: &DualArmCell,
-        q0: &CellVector,
-        spec: &PhysicsSpec,
-        peg: &PegSpec,
-        hole: &HoleSpec,
-        hole_axis: usize,
-    ) -> Result<Self, WorldError> {
-        if hole.clearance.is_nan() || hole.clearance <= 0.0 {
-            return Err(WorldError::Geometry(format!(
-                "hole.clearance = {} m: the peg cannot fit (it must be > 0)",
-                hole.clearance
-            )));
-        }
-        if !(peg.diameter > 0.0 && peg.length > 0.0 && hole.depth > 0.0 && hole.segments >= 8) {
-            return Err(WorldError::Geometry(
-                "peg.diameter, peg.length and hole.depth must be > 0 and hole.segments ≥ 8".into(),
-            ));
-        }
-        if scene::hole_radius(peg, hole) >= 0.5 * hole.block_width - 0.002 {
-            return Err(WorldError::Geometry(format!(
-                "hole.block_width = {} m leaves no wall around a {:.4} m hole",
-                hole.block_width,
-                2.0 * scene::hole_radius(peg, hole)
-            )));
-        }
-        if hole.chamfer < 0.0 || hole.chamfer >= hole.depth {
-            return Err(WorldError::Geometry(format!(
-                "hole.chamfer = {} m must be in [0, depth)",
-                hole.chamfer
-            )));
-        }
-        let robot = urdf_rs::read_file(urdf_path).map_err(|e| WorldError::Urdf {
-            path: urdf_path.display().to_string(),
-            message: e.to_string(),
-        })?;
+    /// Builds the world of `scenario`: both arms of `cell` at `q0`, the block on arm A's flange,
+    /// the peg on arm B's.
+    pub fn new(scenario: &Scenario, cell: &DualArmCell, q0: &CellVector) -> Result<Self> {
+        let s = &scenario.spec;
+        let (spec, peg, hole) = (&s.physics, &s.peg, &s.hole);
+        let urdf_path = scenario.urdf_path();
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         let ip = &mut world.integration_parameters;
@@ -281,25 +55,26 @@ impl CellWorld {
 
         let qa: Vec<f64> = q0.iter().take(ARM_DOF).copied().collect();
         let qb: Vec<f64> = q0.iter().skip(ARM_DOF).copied().collect();
+        let robot = &scenario.robot;
         let arm_a = load_arm(
             &mut world,
-            &robot,
-            urdf_path,
+            robot,
+            &urdf_path,
             &cell.t_world_base_a,
             &cell.arm_a,
             &qa,
         )?;
         let arm_b = load_arm(
             &mut world,
-            &robot,
-            urdf_path,
+            robot,
+            &urdf_path,
             &cell.t_world_base_b,
             &cell.arm_b,
             &qb,
         )?;
 
         let mut block = Vec::new();
-        for piece in scene::hole_pieces(peg, hole, hole_axis) {
+        for piece in scene::hole_pieces(peg, hole, s.object.hole_axis.index()) {
             let h = piece.half_extents;
             let c = ColliderBuilder::cuboid(h.x as Real, h.y as Real, h.z as Real)
                 .position(to_pose(&(cell.t_flange_obj * piece.pose)))
@@ -317,14 +92,13 @@ impl CellWorld {
         // report millimetre penetrations where the exact distance is positive (measured: −2.8 mm
         // reported, +2.3 mm true, at the mouth), which jams every insertion; capsule–cuboid contacts
         // have their own exact generator.
-        let r = 0.5 * peg.diameter;
-        let peg_collider = ColliderBuilder::capsule_z((0.5 * peg.length - r) as Real, r as Real)
-            .position(to_pose(
-                &(cell.t_flange_tool * nalgebra::Translation3::new(0.0, 0.0, -0.5 * peg.length)),
-            ))
-            .density(peg.density as Real)
-            .friction(spec.friction as Real)
-            .build();
+        let shape = scene::peg_shape(peg);
+        let peg_collider =
+            ColliderBuilder::capsule_z(shape.half_height as Real, shape.radius as Real)
+                .position(to_pose(&(cell.t_flange_tool * shape.t_tool_centre)))
+                .density(peg.density as Real)
+                .friction(spec.friction as Real)
+                .build();
         let peg_handle =
             world
                 .colliders
@@ -333,7 +107,7 @@ impl CellWorld {
             let mb = world
                 .multibody_joints
                 .get_multibody_mut(arm.multibody)
-                .unwrap();
+                .expect("arm multibody");
             mb.forward_kinematics(&world.bodies, true);
             mb.update_rigid_bodies(&mut world.bodies, true);
         }
@@ -343,22 +117,38 @@ impl CellWorld {
             peg: peg_handle,
             block,
             spec: spec.clone(),
-            peg_spec: peg.clone(),
-            hole_spec: hole.clone(),
-            hole_axis,
+            peg_length: peg.length,
             t_flange_obj: cell.t_flange_obj,
             t_flange_tool: cell.t_flange_tool,
             steps: 0,
+            source: scenario.path.clone(),
         };
         let k = CellVector::repeat(100.0);
         out.set_impedance(q0, &k);
         Ok(out)
     }
 
+    /// What a collider is, for messages: the peg, the block, or an arm's link.
+    fn collider_name(&self, c: ColliderHandle) -> String {
+        if c == self.peg {
+            return "the peg".into();
+        }
+        if self.block.contains(&c) {
+            return "the block".into();
+        }
+        let body = self.world.colliders[c].parent();
+        for (arm, handles) in self.arms.iter().enumerate() {
+            if let Some((n, _)) = handles.bodies.iter().find(|(_, h)| Some(*h) == body) {
+                return format!("arm {}'s `{n}`", ["A", "B"][arm]);
+            }
+        }
+        "an unknown body".into()
+    }
+
     /// Fails when any two bodies of different arms (peg and block included) overlap by more than
     /// 0.1 mm at the current poses. Takes one physics step of 1 µs to fill the narrow phase
     /// (rapier's stand-alone collision pass would keep the bodies out of the simulation islands).
-    pub fn check_start_collisions(&mut self) -> Result<(), WorldError> {
+    pub fn check_start_collisions(&mut self) -> Result<()> {
         let dt = self.world.integration_parameters.dt;
         self.world.integration_parameters.dt = 1e-6;
         self.world.step();
@@ -376,20 +166,15 @@ impl CellWorld {
             }
             for m in pair.solver_manifolds() {
                 if let Some(p) = m.points.iter().find(|p| (p.dist as f64) < -1e-4) {
-                    let name = |c: ColliderHandle| {
-                        let body = self.world.colliders[c].parent();
-                        self.arms
-                            .iter()
-                            .flat_map(|a| a.bodies.iter())
-                            .find(|(_, h)| Some(*h) == body)
-                            .map_or("?".to_string(), |(n, _)| n.clone())
-                    };
-                    return Err(WorldError::Geometry(format!(
-                        "the start pose is in collision: `{}` and `{}` overlap by {:.2} mm",
-                        name(pair.collider1),
-                        name(pair.collider2),
-                        -1e3 * p.dist as f64
-                    )));
+                    return Err(Error::World {
+                        path: self.source.clone(),
+                        message: format!(
+                            "the start pose is in collision: {} and {} overlap by {:.2} mm",
+                            self.collider_name(pair.collider1),
+                            self.collider_name(pair.collider2),
+                            -1e3 * p.dist as f64
+                        ),
+                    });
                 }
             }
         }
@@ -443,7 +228,7 @@ impl CellWorld {
                     .mass_properties()
                     .local_mprops
                     .reconstruct_inertia_matrix();
-                let r = glam_mat(rot);
+                let r = rotation_matrix(rot);
                 let i_world = r * mat3(i_local) * r.transpose();
                 let j = mb.body_jacobian(link.link_id());
                 for i in 0..ARM_DOF {
@@ -511,73 +296,45 @@ impl CellWorld {
         )
     }
 
-    /// Advances the world by `dt` in `spec.substeps` steps. Returns the F/T wrench averaged over
-    /// the substeps and the contacts of the last substep; a NaN or a joint faster than
-    /// `spec.max_joint_speed` is reported as divergence.
-    pub fn advance(&mut self, dt: f64) -> Result<(Wrench, Vec<ContactSample>), String> {
+    /// Pose of the F/T sensor's measuring face in the world: the peg's base, axes of Σ_T.
+    pub fn sensor_pose(&self) -> Isometry3<f64> {
+        self.flange_pose(1) * self.t_flange_tool * Translation3::new(0.0, 0.0, -self.peg_length)
+    }
+
+    /// Advances the world by `dt` in `spec.substeps` steps, writing into `reading` the F/T wrench
+    /// averaged over the substeps and the contacts of the last substep; a NaN or a joint faster
+    /// than `spec.max_joint_speed` is divergence.
+    pub fn advance(&mut self, dt: f64, reading: &mut ContactReading) -> Result<()> {
         let n = self.spec.substeps.max(1);
         let h = dt / n as f64;
         self.world.integration_parameters.dt = h as Real;
-        let mut wrench = Wrench::default();
-        let mut contacts = Vec::new();
+        reading.wrench = Default::default();
         for _ in 0..n {
             self.world.step();
             self.steps += 1;
-            let (w, c) = sensor::peg_contacts(self, h);
-            wrench.force += w.force / n as f64;
-            wrench.torque += w.torque / n as f64;
-            wrench.force_world += w.force_world / n as f64;
-            contacts = c;
+            let w = sensor::read(
+                &self.world,
+                self.peg,
+                &self.sensor_pose(),
+                h,
+                &mut reading.points,
+            );
+            reading.wrench.force += w.force / n as f64;
+            reading.wrench.torque += w.torque / n as f64;
+            reading.wrench.force_world += w.force_world / n as f64;
         }
+        reading.t_world_sensor = self.sensor_pose();
         let q = self.joint_angles();
         let v = self.joint_velocities();
         if let Some(i) = (0..CELL_DOF).find(|&i| !q[i].is_finite() || !v[i].is_finite()) {
-            return Err(format!("the simulation diverged: joint {i} is not finite"));
+            return Err(Error::Diverged(format!("joint {i} is not finite")));
         }
         if let Some(i) = (0..CELL_DOF).find(|&i| v[i].abs() > self.spec.max_joint_speed) {
-            return Err(format!(
-                "the simulation diverged: joint {i} moves at {:.1} rad/s (limit {:.1})",
+            return Err(Error::Diverged(format!(
+                "joint {i} moves at {:.1} rad/s (limit {:.1})",
                 v[i], self.spec.max_joint_speed
-            ));
+            )));
         }
-        Ok((wrench, contacts))
-    }
-}
-
-fn glam_mat(q: Rotation) -> nalgebra::Matrix3<f64> {
-    let m = glamx::Mat3::from_quat(q);
-    mat3(m)
-}
-
-fn mat3(m: glamx::Mat3) -> nalgebra::Matrix3<f64> {
-    let c = m.to_cols_array();
-    nalgebra::Matrix3::from_column_slice(&c.map(|v| v as f64))
-}
-
-/// The physics plant of the closed loop: commands become spring rest angles and stiffnesses.
-pub struct PhysicsPlant {
-    pub world: CellWorld,
-    /// F/T wrench of the last tick (sensor frame).
-    pub last_wrench: Wrench,
-    /// Contacts of the last tick.
-    pub last_contacts: Vec<ContactSample>,
-}
-
-impl Plant for PhysicsPlant {
-    fn name(&self) -> &'static str {
-        "physics"
-    }
-
-    fn measure(&self) -> CellVector {
-        self.world.joint_angles()
-    }
-
-    fn advance(&mut self, cmd: &ControlOutput, dt: f64) -> Result<(), String> {
-        self.world
-            .set_impedance_with_velocity(&cmd.q_cmd, &cmd.qdot_cmd, &cmd.k_joint);
-        let (w, c) = self.world.advance(dt)?;
-        self.last_wrench = w;
-        self.last_contacts = c;
         Ok(())
     }
 }

@@ -1,21 +1,26 @@
-//! Insertion and contact-force metrics of a physics run.
+//! Insertion and contact-force metrics, for plants with contact sensing. Where a metric is
+//! defined, its regression tolerance is too ([`InsertionSummary::regression_metrics`]).
 
+use cdsim_controller::controller::ControlOutput;
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use super::sensor::{ContactSample, Wrench};
-use super::world::CellWorld;
+use super::regression::{FORCE, RegressionMetric};
+use crate::error::Error;
+use crate::events::EventKind;
+use crate::observer::{Observer, Tick};
+use crate::plant::Sample;
 
 /// The physics part of the summary.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct InsertionSummary {
-    /// Depth ≥ 95 % of the hole depth with the peg inside the hole, at some time.
+    /// The insertion completed (tip inside the hole at ≥ 95 % of its depth) at some time.
     pub success: bool,
     /// Final depth of the peg tip below the mouth (m, along −axis).
     pub insertion_depth_m: f64,
     /// Deepest the tip got (m).
     pub max_insertion_depth_m: f64,
-    /// First time the success condition held (s).
+    /// First time the insertion was complete (s).
     pub time_to_insert_s: Option<f64>,
     /// First time the peg touched anything (s).
     pub first_contact_s: Option<f64>,
@@ -40,13 +45,53 @@ pub struct InsertionSummary {
     pub max_joint_deflection_rad: f64,
 }
 
+impl InsertionSummary {
+    /// The metrics a baseline pins, with their tolerances.
+    pub fn regression_metrics(&self) -> Vec<RegressionMetric> {
+        let (f_abs, f_rel) = FORCE;
+        vec![
+            RegressionMetric::new(
+                "peak_contact_force_n",
+                self.peak_contact_force_n,
+                f_abs,
+                f_rel,
+            ),
+            RegressionMetric::new(
+                "peak_lateral_force_n",
+                self.peak_lateral_force_n,
+                f_abs,
+                f_rel,
+            ),
+            RegressionMetric::new("peak_axial_force_n", self.peak_axial_force_n, f_abs, f_rel),
+            RegressionMetric::new(
+                "mean_contact_force_n",
+                self.mean_contact_force_n,
+                f_abs,
+                f_rel,
+            ),
+            RegressionMetric::new("contact_impulse_ns", self.contact_impulse_ns, 0.02, 0.10),
+            RegressionMetric::new("peak_ft_force_n", self.peak_ft_force_n, f_abs, f_rel),
+            RegressionMetric::new("peak_ft_torque_nm", self.peak_ft_torque_nm, 0.01, 0.10),
+            RegressionMetric::new(
+                "time_to_insert_s",
+                self.time_to_insert_s.unwrap_or(f64::NAN),
+                0.02,
+                0.0,
+            ),
+            RegressionMetric::new("insertion_depth_m", self.insertion_depth_m, 0.0005, 0.0),
+        ]
+    }
+}
+
+/// Window of the moving average the peak forces are taken on (s). Single-tick peaks are chaotic:
+/// float-level perturbations moved them by ±25 %; a 10 ms average is what a filtered F/T shows.
+pub const PEAK_FILTER_S: f64 = 0.010;
+
 /// Accumulates [`InsertionSummary`] tick by tick.
 #[derive(Clone, Debug)]
 pub struct InsertionMetrics {
     pub summary: InsertionSummary,
     axis: Vector3<f64>,
-    hole_radius: f64,
-    hole_depth: f64,
     object_start: Vector3<f64>,
     dt: f64,
     contact_ticks: u64,
@@ -56,71 +101,53 @@ pub struct InsertionMetrics {
     window_len: usize,
 }
 
-/// Window of the moving average the peak forces are taken on (s). Single-tick peaks are chaotic:
-/// float-level perturbations moved them by ±25 %; a 10 ms average is what a filtered F/T shows.
-pub const PEAK_FILTER_S: f64 = 0.010;
-
-/// Where the peg tip is relative to the hole.
-#[derive(Clone, Copy, Debug)]
-pub struct TipState {
-    /// Depth below the mouth along −axis (m).
-    pub depth: f64,
-    /// Distance from the hole axis (m).
-    pub lateral: f64,
-}
-
-/// The peg tip relative to the hole, from the simulator's poses.
-pub fn tip_state(world: &CellWorld) -> TipState {
-    let (obj, tool) = world.object_and_tool();
-    let p = obj.inverse() * nalgebra::Point3::from(tool.translation.vector);
-    let e = Vector3::ith(world.hole_axis, 1.0);
-    let along = p.coords.dot(&e);
-    TipState {
-        depth: -along,
-        lateral: (p.coords - e * along).norm(),
-    }
-}
-
 impl InsertionMetrics {
-    /// Starts accumulating for `world` at control period `dt`.
-    pub fn new(world: &CellWorld, dt: f64) -> Self {
+    /// Starts from the plant's first sample; `axis` is the hole axis in Σ_obj, `dt` the control
+    /// period.
+    pub fn new(start: &Sample, axis: Vector3<f64>, dt: f64) -> Self {
+        let window_len = ((PEAK_FILTER_S / dt).round() as usize).max(1);
         Self {
             summary: InsertionSummary::default(),
-            axis: Vector3::ith(world.hole_axis, 1.0),
-            hole_radius: super::scene::hole_radius(&world.peg_spec, &world.hole_spec),
-            hole_depth: world.hole_spec.depth,
-            object_start: world.object_and_tool().0.translation.vector,
+            axis,
+            object_start: start.t_world_obj.translation.vector,
             dt,
             contact_ticks: 0,
             force_sum: 0.0,
-            window: std::collections::VecDeque::new(),
-            window_len: ((PEAK_FILTER_S / dt).round() as usize).max(1),
+            window: std::collections::VecDeque::with_capacity(window_len),
+            window_len,
         }
     }
+}
 
-    /// Records one tick: the sensor wrench, the contacts and the poses after the physics step.
-    pub fn tick(
+impl Observer for InsertionMetrics {
+    fn observe(
         &mut self,
-        t: f64,
-        world: &CellWorld,
-        wrench: &Wrench,
-        contacts: &[ContactSample],
-        deflection: f64,
-    ) {
+        tick: &Tick<'_>,
+        out: &ControlOutput,
+        sample: &Sample,
+    ) -> Result<(), Error> {
+        let Some(contact) = &sample.contact else {
+            return Ok(());
+        };
         let s = &mut self.summary;
-        let (obj, _) = world.object_and_tool();
-        let tip = tip_state(world);
-        s.insertion_depth_m = tip.depth;
-        s.max_insertion_depth_m = s.max_insertion_depth_m.max(tip.depth);
-        let inside = tip.lateral < self.hole_radius + 1e-3;
-        if !s.success && inside && tip.depth >= 0.95 * self.hole_depth {
-            s.success = true;
-            s.time_to_insert_s = Some(t);
+        let obj = &sample.t_world_obj;
+        s.insertion_depth_m = tick.tip.depth;
+        s.max_insertion_depth_m = s.max_insertion_depth_m.max(tick.tip.depth);
+        for e in tick.events {
+            match e.kind {
+                EventKind::InsertionComplete { .. } => {
+                    s.success = true;
+                    s.time_to_insert_s = Some(e.t);
+                }
+                EventKind::FirstContact => s.first_contact_s = Some(e.t),
+            }
         }
         s.object_displacement_m = s
             .object_displacement_m
             .max((obj.translation.vector - self.object_start).norm());
+        let deflection = (sample.q - out.q_cmd).amax();
         s.max_joint_deflection_rad = s.max_joint_deflection_rad.max(deflection);
+        let wrench = &contact.wrench;
         if self.window.len() == self.window_len {
             self.window.pop_front();
         }
@@ -138,11 +165,8 @@ impl InsertionMetrics {
             .peak_lateral_force_n
             .max((filtered - axis_obj * axial).norm());
         s.peak_axial_force_n = s.peak_axial_force_n.max(axial.abs());
-        if contacts.is_empty() && wrench.force_world == Vector3::zeros() {
-            return;
-        }
-        if s.first_contact_s.is_none() {
-            s.first_contact_s = Some(t);
+        if !contact.in_contact() {
+            return Ok(());
         }
         // The tick's mean over its physics substeps (the sensor's reading), not one substep.
         let total = wrench.force_world;
@@ -150,5 +174,6 @@ impl InsertionMetrics {
         self.contact_ticks += 1;
         self.force_sum += total.norm();
         s.mean_contact_force_n = self.force_sum / self.contact_ticks as f64;
+        Ok(())
     }
 }

@@ -1,64 +1,10 @@
-//! The peg and the hole block as convex pieces, in the frames the scenario names.
+//! The peg and the hole block as shapes, in the frames the scenario names: built once here and
+//! used by the physics (colliders), the recorder (drawings) and the insertion events (where the
+//! tip is relative to the hole).
 
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
-use serde::{Deserialize, Serialize};
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-/// `[peg]`: a round peg on arm B's flange, its tip at Σ_T, its axis along −z_T.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PegSpec {
-    /// Diameter, m.
-    pub diameter: f64,
-    /// Length, m.
-    pub length: f64,
-    /// Density, kg/m³ (steel).
-    pub density: f64,
-}
-
-impl Default for PegSpec {
-    fn default() -> Self {
-        Self {
-            diameter: 0.020,
-            length: 0.080,
-            density: 7850.0,
-        }
-    }
-}
-
-/// `[hole]`: a block with a round hole on arm A's flange; the hole opens towards +axis of Σ_obj
-/// at its origin and runs `depth` along −axis.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct HoleSpec {
-    /// Diametral clearance (hole diameter − peg diameter), m.
-    pub clearance: f64,
-    /// Depth of the hole, m.
-    pub depth: f64,
-    /// Edge of the (square-ish) block across the hole axis, m.
-    pub block_width: f64,
-    /// Material under the bottom of the hole, m.
-    pub bottom: f64,
-    /// Number of flat segments of the hole wall (a regular polygon inscribed-radius = hole radius).
-    pub segments: usize,
-    /// Width of a 45° chamfer at the mouth, m (0: none).
-    pub chamfer: f64,
-    /// Density, kg/m³ (aluminium).
-    pub density: f64,
-}
-
-impl Default for HoleSpec {
-    fn default() -> Self {
-        Self {
-            clearance: 0.0004,
-            depth: 0.040,
-            block_width: 0.060,
-            bottom: 0.020,
-            segments: 32,
-            chamfer: 0.0,
-            density: 2700.0,
-        }
-    }
-}
+use crate::spec::{HoleSpec, PegSpec};
 
 /// A cuboid piece: half extents and pose in the frame of its owner.
 #[derive(Clone, Copy, Debug)]
@@ -143,21 +89,46 @@ pub fn hole_pieces(peg: &PegSpec, hole: &HoleSpec, axis: usize) -> Vec<Piece> {
     pieces
 }
 
-/// Vertices of the peg as a regular `sides`-gon prism in Σ_T, circumscribing the nominal
-/// diameter's circle from outside by less than 0.2 % (the flats sit at r·cos(π/sides)): tip face at
-/// z = 0, base at z = −length.
-pub fn peg_prism_points(peg: &PegSpec, sides: usize) -> Vec<rapier3d::prelude::Vector> {
+/// The peg as a capsule (a cylinder with a hemispherical tip of the peg's radius) in Σ_T: its
+/// tip at the origin, its axis along −z_T.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PegShape {
+    /// Radius of the cylinder and of both hemispheres (m).
+    pub radius: f64,
+    /// Half the distance between the two hemisphere centres (m).
+    pub half_height: f64,
+    /// Pose of the capsule's centre in Σ_T (axis along z).
+    pub t_tool_centre: Isometry3<f64>,
+}
+
+/// The peg of `[peg]`.
+pub fn peg_shape(peg: &PegSpec) -> PegShape {
     let r = 0.5 * peg.diameter;
-    let mut pts = Vec::with_capacity(2 * sides);
-    for z in [0.0, -peg.length] {
-        for i in 0..sides {
-            let a = std::f64::consts::TAU * i as f64 / sides as f64;
-            pts.push(rapier3d::prelude::Vector::new(
-                (r * a.cos()) as f32,
-                (r * a.sin()) as f32,
-                z as f32,
-            ));
+    PegShape {
+        radius: r,
+        half_height: 0.5 * peg.length - r,
+        t_tool_centre: Translation3::new(0.0, 0.0, -0.5 * peg.length).into(),
+    }
+}
+
+/// Where the peg tip is relative to the hole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipState {
+    /// Depth below the mouth along −axis (m).
+    pub depth: f64,
+    /// Distance from the hole axis (m).
+    pub lateral: f64,
+}
+
+impl TipState {
+    /// From the object and tool frames in the world; `axis` is the hole axis's index in Σ_obj.
+    pub fn of(t_world_obj: &Isometry3<f64>, t_world_tool: &Isometry3<f64>, axis: usize) -> Self {
+        let p = t_world_obj.inverse() * Point3::from(t_world_tool.translation.vector);
+        let e = Vector3::ith(axis, 1.0);
+        let along = p.coords.dot(&e);
+        TipState {
+            depth: -along,
+            lateral: (p.coords - e * along).norm(),
         }
     }
-    pts
 }

@@ -1,0 +1,77 @@
+//! `cdsim run` as a library call: a scenario through the loop on a plant, with the recorder and
+//! the progress bar as observers, to a summary (and its file) and a recording.
+
+use std::path::PathBuf;
+
+use cdsim_controller::controller::Mode;
+
+use crate::error::Result;
+use crate::observer::Observer;
+use crate::plants::{self, PlantKind};
+use crate::progress::Progress;
+use crate::record::{Recorder, RecorderOptions};
+use crate::run::Run;
+use crate::scenario::Scenario;
+use crate::summary::Summary;
+
+/// What `cdsim run` was asked for.
+#[derive(Clone, Debug)]
+pub struct RunJob {
+    pub plant: PlantKind,
+    /// Overrides `controller.mode`.
+    pub mode: Option<Mode>,
+    /// Where the summary JSON goes.
+    pub summary: Option<PathBuf>,
+    /// Where the recording goes (`None`: no recording).
+    pub recording: Option<PathBuf>,
+    pub recorder: RecorderOptions,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+impl RunJob {
+    /// The default recording path: next to the summary, else `out/<name>.rrd`.
+    pub fn default_recording(summary: Option<&PathBuf>, scenario: &Scenario) -> PathBuf {
+        match summary {
+            Some(s) => s.with_extension("rrd"),
+            None => PathBuf::from("out").join(format!("{}.rrd", scenario.spec.name)),
+        }
+    }
+
+    /// Runs `scenario`. The recording is created (and so its path checked) before the run; the
+    /// summary is written and the recording closed whether or not the run stopped early. An error
+    /// here is one that prevented a summary; a run that stopped early reports it in
+    /// `Summary::error`.
+    pub fn execute(&self, scenario: &Scenario) -> Result<Summary> {
+        let mut run = Run::new(scenario, self.mode)?;
+        let mut recorder = match &self.recording {
+            None => None,
+            Some(p) => Some(Recorder::create(
+                p,
+                scenario,
+                run.controller.config().rate_hz,
+                run.k_desired,
+                self.recorder,
+            )?),
+        };
+        let mut plant = plants::build(self.plant, &run)?;
+        let mut progress = self.progress.then(|| Progress::new(run.steps));
+        let mut observers: Vec<&mut dyn Observer> = Vec::new();
+        if let Some(p) = progress.as_mut() {
+            observers.push(p);
+        }
+        if let Some(r) = recorder.as_mut() {
+            observers.push(r);
+        }
+        let summary = run.execute(plant.as_mut(), &mut observers);
+        if let Some(p) = &progress {
+            p.finish();
+        }
+        let closed = recorder.map(|r| r.finish(&summary, &run.final_state()));
+        if let Some(p) = &self.summary {
+            summary.write(p)?;
+        }
+        closed.transpose()?;
+        Ok(summary)
+    }
+}

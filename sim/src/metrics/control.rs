@@ -1,0 +1,150 @@
+//! The controller's metrics: e_K, CMS, task errors, posture change, warnings and the sampled
+//! time series. They describe the controller's state at each tick's `t_control`.
+
+use cdsim_controller::CellVector;
+use cdsim_controller::controller::ControlOutput;
+use serde::Serialize;
+
+use crate::error::Error;
+use crate::observer::{Observer, Tick};
+use crate::plant::Sample;
+
+/// Sampled time series (at `rate_hz`).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct TimeSeries {
+    pub rate_hz: f64,
+    pub t: Vec<f64>,
+    #[serde(rename = "e_K")]
+    pub e_k: Vec<f64>,
+    pub k_cms1: Vec<f64>,
+    pub k_cms2: Vec<f64>,
+}
+
+/// Relative-pose error beyond which the tracking is reported as lost (m).
+pub const TRACKING_WARNING_M: f64 = 1e-3;
+
+/// Accumulates the per-tick quantities of the controller.
+#[derive(Clone, Debug)]
+pub struct ControlMetrics {
+    sample_every: u64,
+    hold_until: f64,
+    q0: CellVector,
+    pub e_k_initial: f64,
+    pub e_k_min: f64,
+    pub k_cms_initial: [f64; 2],
+    pub object_drift: f64,
+    pub rel_m: f64,
+    pub rel_rad: f64,
+    pub rel_hold_m: f64,
+    pub rel_hold_rad: f64,
+    pub excursion: f64,
+    pub limit_ticks: u64,
+    pub steps: u64,
+    pub series: TimeSeries,
+    pub warnings: Vec<String>,
+    warned_tracking: bool,
+    warned_rank: bool,
+    warned_speed: bool,
+}
+
+impl ControlMetrics {
+    /// `rate_hz`: control rate; `sample_hz`: rate of the time series; `hold_until`: end of the hold
+    /// phase (s); `q0`, `k_cms0`: the start.
+    pub fn new(
+        rate_hz: f64,
+        sample_hz: f64,
+        hold_until: f64,
+        q0: CellVector,
+        k_cms0: [f64; 2],
+    ) -> Self {
+        let sample_every = (rate_hz / sample_hz).round().max(1.0) as u64;
+        Self {
+            sample_every,
+            hold_until,
+            q0,
+            e_k_initial: f64::NAN,
+            e_k_min: f64::INFINITY,
+            k_cms_initial: k_cms0,
+            object_drift: 0.0,
+            rel_m: 0.0,
+            rel_rad: 0.0,
+            rel_hold_m: 0.0,
+            rel_hold_rad: 0.0,
+            excursion: 0.0,
+            limit_ticks: 0,
+            steps: 0,
+            series: TimeSeries {
+                rate_hz: rate_hz / sample_every as f64,
+                ..Default::default()
+            },
+            warnings: Vec::new(),
+            warned_tracking: false,
+            warned_rank: false,
+            warned_speed: false,
+        }
+    }
+
+    /// Share of the ticks in which a joint limit shaped the motion.
+    pub fn limit_active_fraction(&self) -> f64 {
+        if self.steps > 0 {
+            self.limit_ticks as f64 / self.steps as f64
+        } else {
+            0.0
+        }
+    }
+
+    /// Records one tick's output, computed from the state at `t`.
+    fn record(&mut self, t: f64, out: &ControlOutput) {
+        let d = &out.diagnostics;
+        if self.steps == 0 {
+            self.e_k_initial = d.e_k;
+        }
+        self.e_k_min = self.e_k_min.min(d.e_k);
+        self.object_drift = self.object_drift.max(d.object_error.norm());
+        let em = d.relative_error.fixed_rows::<3>(0).norm();
+        let er = d.relative_error.fixed_rows::<3>(3).norm();
+        self.rel_m = self.rel_m.max(em);
+        self.rel_rad = self.rel_rad.max(er);
+        if t < self.hold_until {
+            self.rel_hold_m = self.rel_hold_m.max(em);
+            self.rel_hold_rad = self.rel_hold_rad.max(er);
+        }
+        self.excursion = self.excursion.max((out.q_cmd - self.q0).amax());
+        self.limit_ticks += u64::from(d.limit_active);
+        if em > TRACKING_WARNING_M && !self.warned_tracking {
+            self.warned_tracking = true;
+            self.warnings.push(format!(
+                "t = {t:.3} s: relative pose error {:.2} mm: the trajectory may leave the workspace (DLS keeps running)",
+                em * 1e3
+            ));
+        }
+        if d.task_rank < 9 && !self.warned_rank {
+            self.warned_rank = true;
+            self.warnings.push(format!(
+                "t = {t:.3} s: [J_1; J_R] lost rank ({}): singular configuration, damped least squares",
+                d.task_rank
+            ));
+        }
+        if d.task_scale < 1.0 && !self.warned_speed {
+            self.warned_speed = true;
+            self.warnings.push(format!(
+                "t = {t:.3} s: the tasks alone exceed the joint speed cap; slowed by {:.2}",
+                d.task_scale
+            ));
+        }
+        if self.steps.is_multiple_of(self.sample_every) {
+            self.series.t.push(t);
+            self.series.e_k.push(d.e_k);
+            self.series.k_cms1.push(out.k_cms[0]);
+            self.series.k_cms2.push(out.k_cms[1]);
+        }
+        self.steps += 1;
+    }
+}
+
+impl Observer for ControlMetrics {
+    fn observe(&mut self, tick: &Tick<'_>, out: &ControlOutput, _: &Sample) -> Result<(), Error> {
+        self.record(tick.t_control, out);
+        Ok(())
+    }
+}

@@ -1,0 +1,131 @@
+//! One arm of the cell as a rapier multibody, from the URDF through rapier3d-urdf.
+
+use std::path::Path;
+
+use cdsim_controller::ARM_DOF;
+use nalgebra::Isometry3;
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+
+use super::convert::to_pose;
+use crate::error::{Error, Result};
+
+/// Rapier handles of one arm.
+#[derive(Clone, Debug)]
+pub struct ArmHandles {
+    /// Index of the arm's multibody.
+    pub multibody: MultibodyIndex,
+    /// Multibody link id of the child link of each revolute joint (controller order).
+    pub links: [usize; ARM_DOF],
+    /// Generalised-coordinate index of each revolute joint.
+    pub dofs: [usize; ARM_DOF],
+    /// Every rigid body of the arm, with its URDF link name.
+    pub bodies: Vec<(String, RigidBodyHandle)>,
+    /// The flange body.
+    pub flange: RigidBodyHandle,
+}
+
+fn urdf_error(path: &Path, message: String) -> Error {
+    Error::World {
+        path: path.to_owned(),
+        message: format!("cannot load URDF for the physics: {message}"),
+    }
+}
+
+/// Inserts one arm of `robot` into `world`: base fixed at `t_world_base`, joints at `q0`, no
+/// gravity (exact compensation), rapier's default joint damping replaced by the impedance's.
+pub fn load_arm(
+    world: &mut PhysicsWorld,
+    robot: &urdf_rs::Robot,
+    urdf_path: &Path,
+    t_world_base: &Isometry3<f64>,
+    cell_chain: &cdsim_controller::SerialChain,
+    q0: &[f64],
+) -> Result<ArmHandles> {
+    let options = UrdfLoaderOptions {
+        make_roots_fixed: true,
+        shift: to_pose(t_world_base),
+        squeeze_empty_fixed_links: false,
+        // The controller moves the springs' rest angles every tick: an arm must never sleep.
+        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+        ..Default::default()
+    };
+    let loaded =
+        UrdfRobot::from_robot(robot, options, urdf_path.parent().unwrap_or(Path::new(".")));
+    let handles = loaded.insert_using_multibody_joints(
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.multibody_joints,
+        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+    );
+    let bodies: Vec<(String, RigidBodyHandle)> = robot
+        .links
+        .iter()
+        .zip(&handles.links)
+        .map(|(l, h)| (l.name.clone(), h.body))
+        .collect();
+    let body_of = |link: &str| {
+        bodies
+            .iter()
+            .find(|(n, _)| n == link)
+            .map(|(_, h)| *h)
+            .ok_or_else(|| urdf_error(urdf_path, format!("link `{link}` has no rigid body")))
+    };
+    let flange = body_of(&cell_chain.tip_link)?;
+    // Exact gravity compensation: no arm body feels gravity.
+    for (_, h) in &bodies {
+        world.bodies[*h].set_gravity_scale(0.0, true);
+    }
+    let link_id = |world: &PhysicsWorld, body: RigidBodyHandle| {
+        world.multibody_joints.rigid_body_link(body).copied()
+    };
+    let Some(root) = link_id(world, flange) else {
+        return Err(urdf_error(
+            urdf_path,
+            "the flange is not part of a multibody".into(),
+        ));
+    };
+    let mut links = [0; ARM_DOF];
+    for (i, joint) in cell_chain.joints.iter().enumerate() {
+        let child = robot
+            .joints
+            .iter()
+            .find(|j| j.name == joint.name)
+            .map(|j| j.child.link.clone())
+            .unwrap_or_default();
+        let id = link_id(world, body_of(&child)?).ok_or_else(|| {
+            urdf_error(
+                urdf_path,
+                format!("joint `{}` is not a multibody joint", joint.name),
+            )
+        })?;
+        links[i] = id.id;
+    }
+    let (bodies_set, mbs) = (&mut world.bodies, &mut world.multibody_joints);
+    let mb = mbs
+        .get_multibody_mut(root.multibody)
+        .expect("the multibody of a link exists");
+    // The first forward kinematics collapses the fixed root's free DoFs.
+    mb.forward_kinematics(bodies_set, true);
+    let dofs: [usize; ARM_DOF] = std::array::from_fn(|i| {
+        mb.link(links[i])
+            .expect("link id from rapier")
+            .assembly_id()
+    });
+    let mut disp = vec![0.0; mb.ndofs()];
+    for i in 0..ARM_DOF {
+        disp[dofs[i]] = q0[i] as Real;
+    }
+    mb.apply_displacements(&disp);
+    mb.forward_kinematics(bodies_set, true);
+    mb.update_rigid_bodies(bodies_set, true);
+    // Replace rapier's default 0.1 damping: the impedance sets it every tick.
+    mb.damping_mut().fill(0.0);
+    Ok(ArmHandles {
+        multibody: root.multibody,
+        links,
+        dofs,
+        bodies,
+        flange,
+    })
+}

@@ -1,0 +1,218 @@
+//! Every check of a scenario's values, in one place. [`ScenarioSpec::check`] is called once by
+//! [`crate::scenario::Scenario::load`], so `inspect`, `run`, `probe-stiffness` and the baselines
+//! reject the same files with the same message, naming table, field and value.
+
+use cdsim_controller::controller::ControllerConfig;
+use cdsim_controller::{ARM_DOF, CellVector, Error, Matrix6, Result, Vector6, validate};
+
+use super::{ArmSpec, HoleSpec, PegSpec, PhysicsSpec, PoseSpec, ScenarioSpec, StiffnessSpec, TaskSpec};
+
+fn invalid(field: &str, message: String) -> Error {
+    Error::Invalid {
+        field: field.into(),
+        message,
+    }
+}
+
+/// A single finite value > 0.
+fn positive(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("= {v}: must be finite and > 0")))
+    }
+}
+
+/// A single finite value ≥ 0.
+fn non_negative(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be ≥ 0, got {v}")))
+    }
+}
+
+impl ScenarioSpec {
+    /// Checks every value of the scenario; the error names the table and field.
+    pub fn check(&self) -> Result<()> {
+        for (name, arm) in [("arm_a", &self.arm_a), ("arm_b", &self.arm_b)] {
+            arm.check(name)?;
+        }
+        self.object
+            .flange_to_object
+            .check("object.flange_to_object")?;
+        self.tool.flange_to_tool.check("tool.flange_to_tool")?;
+        check_controller(&self.controller, &self.joint_stiffness())?;
+        self.stiffness.matrix()?;
+        self.task.check(self.controller.rate_hz)?;
+        self.physics.check()?;
+        check_geometry(&self.peg, &self.hole)
+    }
+
+    /// The initial joint stiffness of both arms (diagonal of K_J), unchecked.
+    pub fn joint_stiffness(&self) -> CellVector {
+        let k = |arm: &ArmSpec, i: usize| arm.joint_stiffness.get(i).copied().unwrap_or(f64::NAN);
+        CellVector::from_fn(|i, _| {
+            if i < ARM_DOF {
+                k(&self.arm_a, i)
+            } else {
+                k(&self.arm_b, i - ARM_DOF)
+            }
+        })
+    }
+}
+
+impl PoseSpec {
+    fn check(&self, field: &str) -> Result<()> {
+        validate::finite(&format!("{field}.xyz"), &self.xyz)?;
+        validate::finite(&format!("{field}.rpy"), &self.rpy)
+    }
+}
+
+impl ArmSpec {
+    fn check(&self, name: &str) -> Result<()> {
+        self.base.check(&format!("{name}.base"))?;
+        let q = format!("{name}.q_init");
+        validate::length(&q, &self.q_init, ARM_DOF)?;
+        validate::finite(&q, &self.q_init)?;
+        let k = format!("{name}.joint_stiffness");
+        validate::length(&k, &self.joint_stiffness, ARM_DOF)?;
+        validate::positive(&k, &self.joint_stiffness)
+    }
+}
+
+/// The controller's own checks, and its CMS profile for the scenario's start stiffness.
+fn check_controller(c: &ControllerConfig, k_joint0: &CellVector) -> Result<()> {
+    c.check()?;
+    c.cms_profile(k_joint0).map(|_| ())
+}
+
+impl StiffnessSpec {
+    /// K_cd from `[stiffness]`, checked symmetric positive definite.
+    pub fn matrix(&self) -> Result<Matrix6> {
+        let k = match (&self.matrix, self.translational, self.rotational) {
+            (Some(rows), None, None) => {
+                validate::length("stiffness.matrix", rows, 6)?;
+                let mut k = Matrix6::zeros();
+                for (i, row) in rows.iter().enumerate() {
+                    validate::length(&format!("stiffness.matrix[{i}]"), row, 6)?;
+                    for (j, v) in row.iter().enumerate() {
+                        k[(i, j)] = *v;
+                    }
+                }
+                k
+            }
+            (None, Some(t), Some(r)) => {
+                validate::positive("stiffness.translational", &t)?;
+                validate::positive("stiffness.rotational", &r)?;
+                Matrix6::from_diagonal(&Vector6::new(t[0], t[1], t[2], r[0], r[1], r[2]))
+            }
+            _ => {
+                return Err(invalid(
+                    "stiffness",
+                    "give either `matrix` or both `translational` and `rotational`".into(),
+                ));
+            }
+        };
+        validate::stiffness_matrix("stiffness", &k)?;
+        Ok(k)
+    }
+}
+
+impl TaskSpec {
+    fn check(&self, rate_hz: f64) -> Result<()> {
+        for (field, v) in [
+            ("task.duration", self.duration),
+            ("task.insertion_time", self.insertion_time),
+            ("task.sample_rate_hz", self.sample_rate_hz),
+        ] {
+            validate::positive(field, &[v])?;
+        }
+        if self.duration * rate_hz > 1e8 {
+            return Err(invalid(
+                "task.duration",
+                format!(
+                    "{} s at {} Hz is over 10⁸ control ticks",
+                    self.duration, rate_hz
+                ),
+            ));
+        }
+        non_negative("task.hold", self.hold)?;
+        non_negative("task.depth", self.depth)?;
+        validate::finite("task.misalignment_offset", &self.misalignment_offset)?;
+        validate::finite("task.misalignment_tilt", &self.misalignment_tilt)
+    }
+}
+
+impl PhysicsSpec {
+    fn check(&self) -> Result<()> {
+        validate::finite("physics.damping_ratio", &[self.damping_ratio])?;
+        for (field, v) in [
+            ("physics.prediction_distance", self.prediction_distance),
+            ("physics.allowed_penetration", self.allowed_penetration),
+            ("physics.contact_frequency_hz", self.contact_frequency_hz),
+            ("physics.contact_damping_ratio", self.contact_damping_ratio),
+            ("physics.max_joint_speed", self.max_joint_speed),
+        ] {
+            positive(field, v)?;
+        }
+        if self.substeps == 0 || self.substeps > 100 {
+            return Err(invalid(
+                "physics.substeps",
+                format!("{} is not in 1..=100", self.substeps),
+            ));
+        }
+        if !(self.friction >= 0.0 && self.friction.is_finite()) {
+            return Err(invalid(
+                "physics.friction",
+                format!("{} must be finite and ≥ 0", self.friction),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The peg and the hole: finite, positive where a size, and a peg that fits a hole that fits its
+/// block.
+fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
+    positive("peg.diameter", peg.diameter)?;
+    positive("peg.length", peg.length)?;
+    positive("peg.density", peg.density)?;
+    if !(hole.clearance.is_finite() && hole.clearance > 0.0) {
+        return Err(invalid(
+            "hole.clearance",
+            format!(
+                "= {} m: the peg cannot fit (it must be > 0)",
+                hole.clearance
+            ),
+        ));
+    }
+    positive("hole.depth", hole.depth)?;
+    positive("hole.block_width", hole.block_width)?;
+    positive("hole.bottom", hole.bottom)?;
+    positive("hole.density", hole.density)?;
+    if hole.segments < 8 {
+        return Err(invalid(
+            "hole.segments",
+            format!("= {}: must be ≥ 8", hole.segments),
+        ));
+    }
+    let radius = 0.5 * (peg.diameter + hole.clearance);
+    if radius >= 0.5 * hole.block_width - 0.002 {
+        return Err(invalid(
+            "hole.block_width",
+            format!(
+                "= {} m leaves no wall around a {:.4} m hole",
+                hole.block_width,
+                2.0 * radius
+            ),
+        ));
+    }
+    if !(hole.chamfer.is_finite() && hole.chamfer >= 0.0 && hole.chamfer < hole.depth) {
+        return Err(invalid(
+            "hole.chamfer",
+            format!("= {} m must be in [0, depth)", hole.chamfer),
+        ));
+    }
+    Ok(())
+}
