@@ -10,9 +10,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::cds::{self, NULL_DIM, Y_DIM};
 use crate::cms::CmsProfile;
+use crate::limits::{self, JointBounds};
 use crate::stiffness::symvec::sym_vec;
 use crate::stiffness::{cartesian_stiffness, stiffness_error};
-use crate::limits::{self, JointBounds};
 use crate::task_priority::{self, prioritized_velocity};
 use crate::{
     ARM_DOF, CellVector, DualArmCell, DualArmState, Error, Matrix6, Result, SymVec, Vector6,
@@ -393,12 +393,8 @@ impl CdsController {
 
         // Joint limits (footnote 4): a push away from near limits inside the same null space, the
         // tasks slowed to the speed cap, and the null-space step cut to what the limits allow.
-        let push = limits::avoidance_push(
-            &self.q_ref,
-            &self.limits,
-            cfg.limit_margin,
-            cfg.limit_gain,
-        );
+        let push =
+            limits::avoidance_push(&self.q_ref, &self.limits, cfg.limit_margin, cfg.limit_gain);
         let mut limit_active = push.iter().any(|p| *p != 0.0);
         if limit_active {
             null_qdot += tasks.null_basis * (tasks.null_basis.transpose() * push);

@@ -219,9 +219,9 @@ pub fn same_trace_fixed(scenario: &Scenario) -> Result<Scenario> {
     let k0 = scenario.joint_stiffness();
     let k_c = cdsim_controller::stiffness::cartesian_stiffness(&cell.state(&q0).j_rel, &k0, None)
         .map_err(|cause| Error::Controller {
-            what: format!("{}: K_c at the start", scenario.path.display()),
-            cause,
-        })?;
+        what: format!("{}: K_c at the start", scenario.path.display()),
+        cause,
+    })?;
     let k_des = scenario.k_desired()?;
     let c = k_des.fixed_view::<3, 3>(0, 0).trace() / k_c.fixed_view::<3, 3>(0, 0).trace();
     let mut s = scenario.clone();

@@ -125,7 +125,10 @@ impl InspectReport {
         let state = cell.state(q);
         let k_c = stiffness::cartesian_stiffness(&state.j_rel, k_joint, None).map_err(|cause| {
             Error::Controller {
-                what: format!("{}: cannot map the joint stiffness", scenario.path.display()),
+                what: format!(
+                    "{}: cannot map the joint stiffness",
+                    scenario.path.display()
+                ),
                 cause,
             }
         })?;

@@ -126,8 +126,9 @@ fn dispatch(command: Command) -> Result<()> {
                 anyhow::bail!("--record-rate must be > 0, got {record_rate}");
             }
             let loaded = Scenario::load(&scenario)?;
-            let recording =
-                (!no_record).then(|| out.unwrap_or_else(|| RunJob::default_recording(summary.as_ref(), &loaded)));
+            let recording = (!no_record).then(|| {
+                out.unwrap_or_else(|| RunJob::default_recording(summary.as_ref(), &loaded))
+            });
             let job = RunJob {
                 plant: if kinematic {
                     PlantKind::Kinematic

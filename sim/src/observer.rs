@@ -32,8 +32,12 @@ pub struct Tick<'a> {
 /// Something that sees every tick of a run.
 pub trait Observer {
     /// One tick; an error stops the run, and the summary reports it.
-    fn observe(&mut self, tick: &Tick<'_>, out: &ControlOutput, sample: &Sample)
-    -> Result<(), Error>;
+    fn observe(
+        &mut self,
+        tick: &Tick<'_>,
+        out: &ControlOutput,
+        sample: &Sample,
+    ) -> Result<(), Error>;
 }
 
 impl<F> Observer for F

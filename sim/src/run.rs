@@ -8,9 +8,9 @@
 
 use std::time::Instant;
 
+use cdsim_controller::Matrix6;
 use cdsim_controller::controller::{CdsController, ControlInput, Mode};
 use cdsim_controller::stiffness::{cartesian_stiffness, stiffness_error};
-use cdsim_controller::Matrix6;
 
 use crate::error::{Error, Result};
 use crate::events::InsertionEvents;
@@ -71,7 +71,11 @@ impl Run {
 
     /// Runs the loop on `plant`, every tick shown to `observers` in order. Stops early on a
     /// controller, plant or observer error, which the summary then reports.
-    pub fn execute(&mut self, plant: &mut dyn Plant, observers: &mut [&mut dyn Observer]) -> Summary {
+    pub fn execute(
+        &mut self,
+        plant: &mut dyn Plant,
+        observers: &mut [&mut dyn Observer],
+    ) -> Summary {
         let cfg = *self.controller.config();
         let dt = cfg.dt();
         let task = &self.scenario.spec.task;
@@ -132,7 +136,11 @@ impl Run {
                 Some(&mut control),
                 insertion.as_mut().map(|m| m as &mut dyn Observer),
             ];
-            for o in builtin.into_iter().flatten().chain(observers.iter_mut().map(|o| &mut **o)) {
+            for o in builtin
+                .into_iter()
+                .flatten()
+                .chain(observers.iter_mut().map(|o| &mut **o))
+            {
                 if let Err(e) = o.observe(&tick, &out, sample) {
                     error = Some(format!("at t = {t:.4} s: {e}"));
                     break 'ticks;

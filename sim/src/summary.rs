@@ -81,7 +81,9 @@ impl Summary {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io)?;
         }
-        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other).map_err(io)?;
+        let text = serde_json::to_string_pretty(self)
+            .map_err(std::io::Error::other)
+            .map_err(io)?;
         std::fs::write(path, text + "\n").map_err(io)
     }
 
@@ -92,9 +94,24 @@ impl Summary {
             .as_ref()
             .map(InsertionSummary::regression_metrics)
             .unwrap_or_default();
-        m.push(RegressionMetric::new("e_K_final", self.e_k_final, 0.005, 0.0));
-        m.push(RegressionMetric::new("k_cms1_final", self.k_cms_final[0], 0.0, 0.02));
-        m.push(RegressionMetric::new("k_cms2_final", self.k_cms_final[1], 0.0, 0.02));
+        m.push(RegressionMetric::new(
+            "e_K_final",
+            self.e_k_final,
+            0.005,
+            0.0,
+        ));
+        m.push(RegressionMetric::new(
+            "k_cms1_final",
+            self.k_cms_final[0],
+            0.0,
+            0.02,
+        ));
+        m.push(RegressionMetric::new(
+            "k_cms2_final",
+            self.k_cms_final[1],
+            0.0,
+            0.02,
+        ));
         m
     }
 }

@@ -92,89 +92,93 @@ fn kinematic_run_writes_a_summary_with_the_documented_keys() {
     assert_eq!(v["K_des"][2][2], 1000.0);
 }
 
-#[test]
-fn non_symmetric_desired_stiffness_is_rejected() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| matrix_stiffness(s, 5.0, 0.0));
-    fails_with(
-        &cdsim(&["run", &p, "--kinematic"]),
+/// An edit of the shipped hole_z scenario.
+type Edit = fn(&mut toml::Table);
+
+/// Bad values, each with what its message must name. Every command that loads a scenario must
+/// refuse it before doing anything, with the same message.
+const REJECTED: &[(&str, Edit, &[&str])] = &[
+    (
+        "non-symmetric K_des",
+        |s| matrix_stiffness(s, 5.0, 0.0),
         &["edited.toml", "stiffness", "not symmetric"],
-    );
-}
-
-#[test]
-fn non_positive_definite_desired_stiffness_is_rejected() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| matrix_stiffness(s, 200.0, 200.0));
-    fails_with(
-        &cdsim(&["run", &p, "--kinematic"]),
+    ),
+    (
+        "non-positive-definite K_des",
+        |s| matrix_stiffness(s, 200.0, 200.0),
         &["stiffness", "not positive definite"],
-    );
-}
-
-#[test]
-fn nan_gain_is_rejected() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| {
-        set(s, "controller", "k_ps", toml::Value::Float(f64::NAN))
-    });
-    fails_with(
-        &cdsim(&["run", &p, "--kinematic"]),
+    ),
+    (
+        "NaN gain",
+        |s| set(s, "controller", "k_ps", toml::Value::Float(f64::NAN)),
         &["controller.k_ps", "not finite"],
-    );
-}
-
-#[test]
-fn non_positive_damping_is_rejected() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| {
-        set(s, "controller", "task_damping", toml::Value::Float(0.0))
-    });
-    fails_with(
-        &cdsim(&["run", &p, "--kinematic"]),
+    ),
+    (
+        "zero damping",
+        |s| set(s, "controller", "task_damping", toml::Value::Float(0.0)),
         &["controller.task_damping", "must be > 0"],
-    );
-}
-
-#[test]
-fn inverted_cms_bounds_are_rejected() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| {
-        set(
-            s,
-            "controller",
-            "k_cms_bounds",
-            toml::Value::try_from([500.0, 100.0]).unwrap(),
-        )
-    });
-    fails_with(
-        &cdsim(&["run", &p, "--kinematic"]),
-        &["k_cms_bounds", "min 500 > max 100"],
-    );
-}
-
-#[test]
-fn unstable_gain_is_rejected() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| {
-        set(s, "controller", "k_ps", toml::Value::Float(2500.0))
-    });
-    fails_with(
-        &cdsim(&["run", &p, "--kinematic"]),
+    ),
+    (
+        "inverted CMS bounds",
+        |s| {
+            let bounds = toml::Value::try_from([500.0, 100.0]).unwrap();
+            set(s, "controller", "k_cms_bounds", bounds)
+        },
+        &["controller.k_cms_bounds", "min 500 > max 100"],
+    ),
+    (
+        "unstable gain",
+        |s| set(s, "controller", "k_ps", toml::Value::Float(2500.0)),
         &["controller.k_ps", "diverges"],
-    );
-}
+    ),
+    (
+        "unknown controller field",
+        |s| set(s, "controller", "kps", toml::Value::Float(2.0)),
+        &["edited.toml", "unknown field `kps`"],
+    ),
+    (
+        "zero clearance",
+        |s| set(s, "hole", "clearance", toml::Value::Float(0.0)),
+        &["edited.toml", "hole.clearance", "cannot fit"],
+    ),
+    (
+        "chamfer deeper than the hole",
+        |s| set(s, "hole", "chamfer", toml::Value::Float(0.05)),
+        &["hole.chamfer", "0.05"],
+    ),
+    (
+        "NaN peg diameter",
+        |s| set(s, "peg", "diameter", toml::Value::Float(f64::NAN)),
+        &["peg.diameter", "NaN"],
+    ),
+    (
+        "zero substeps",
+        |s| set(s, "physics", "substeps", toml::Value::Integer(0)),
+        &["physics.substeps"],
+    ),
+];
 
 #[test]
-fn unknown_controller_field_is_rejected() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| {
-        set(s, "controller", "kps", toml::Value::Float(2.0))
-    });
-    fails_with(
-        &cdsim(&["run", &p, "--kinematic"]),
-        &["edited.toml", "unknown field `kps`"],
-    );
+fn bad_values_are_rejected_by_every_command_with_the_same_message() {
+    for (what, edit, needles) in REJECTED {
+        let dir = tempfile::tempdir().unwrap();
+        let p = scenario_with(dir.path(), *edit);
+        let run = cdsim(&["run", &p, "--kinematic", "--no-record"]);
+        fails_with(&run, needles);
+        let message = String::from_utf8_lossy(&run.stderr).into_owned();
+        for other in [
+            cdsim(&["run", &p, "--no-record"]),
+            cdsim(&["inspect", &p]),
+            cdsim(&["probe-stiffness", &p]),
+        ] {
+            fails_with(&other, needles);
+            assert_eq!(
+                String::from_utf8_lossy(&other.stderr),
+                message,
+                "{what}: another message"
+            );
+        }
+    }
 }
 
 #[test]
@@ -234,18 +238,6 @@ fn deliberately_unstable_damping_ends_with_a_divergence_error_and_a_valid_summar
         serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     assert!(v["error"].as_str().unwrap().contains("diverged"));
     assert!(v["steps"].as_u64().unwrap() < 3000);
-}
-
-#[test]
-fn zero_clearance_is_rejected_before_the_simulation() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = scenario_with(dir.path(), |s| {
-        set(s, "hole", "clearance", toml::Value::Float(0.0))
-    });
-    fails_with(
-        &cdsim(&["run", &p, "--no-record"]),
-        &["hole.clearance", "cannot fit"],
-    );
 }
 
 #[test]

@@ -220,8 +220,10 @@ impl Recorder {
         }
         // One series per arm with 7 values: joints 1–7.
         let (q, k) = (out.q_cmd.as_slice(), out.k_joint.as_slice());
-        self.scalars.push("metrics/q/arm_a", now, q[..ARM_DOF].iter().copied());
-        self.scalars.push("metrics/q/arm_b", now, q[ARM_DOF..].iter().copied());
+        self.scalars
+            .push("metrics/q/arm_a", now, q[..ARM_DOF].iter().copied());
+        self.scalars
+            .push("metrics/q/arm_b", now, q[ARM_DOF..].iter().copied());
         self.scalars
             .push("metrics/k_joint/arm_a", now, k[..ARM_DOF].iter().copied());
         self.scalars
@@ -279,9 +281,7 @@ impl Recorder {
         self.arrows.push(
             "world/contacts",
             now,
-            c.points
-                .iter()
-                .map(|p| (v3(&p.point), v3(&(p.force * s)))),
+            c.points.iter().map(|p| (v3(&p.point), v3(&(p.force * s)))),
         );
         let wr = &c.wrench;
         self.arrows.push(

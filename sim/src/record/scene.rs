@@ -37,8 +37,9 @@ pub fn log_static(rec: &RecordingStream, file: &Path, scenario: &Scenario) -> Re
             }
         }
     }
-    let axes = rerun::Arrows3D::from_vectors([[0.03, 0.0, 0.0], [0.0, 0.03, 0.0], [0.0, 0.0, 0.03]])
-        .with_colors([[255, 0, 0, 255], [0, 200, 0, 255], [0, 0, 255, 255]]);
+    let axes =
+        rerun::Arrows3D::from_vectors([[0.03, 0.0, 0.0], [0.0, 0.03, 0.0], [0.0, 0.0, 0.03]])
+            .with_colors([[255, 0, 0, 255], [0, 200, 0, 255], [0, 0, 255, 255]]);
     rec.log_static("world/object/axes", &axes).map_err(err)?;
     rec.log_static("world/tool/axes", &axes).map_err(err)?;
     let s = &scenario.spec;

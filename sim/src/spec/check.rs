@@ -5,7 +5,9 @@
 use cdsim_controller::controller::ControllerConfig;
 use cdsim_controller::{ARM_DOF, CellVector, Error, Matrix6, Result, Vector6, validate};
 
-use super::{ArmSpec, HoleSpec, PegSpec, PhysicsSpec, PoseSpec, ScenarioSpec, StiffnessSpec, TaskSpec};
+use super::{
+    ArmSpec, HoleSpec, PegSpec, PhysicsSpec, PoseSpec, ScenarioSpec, StiffnessSpec, TaskSpec,
+};
 
 fn invalid(field: &str, message: String) -> Error {
     Error::Invalid {
