@@ -7,7 +7,7 @@ use nalgebra::Isometry3;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
-use super::convert::to_pose;
+use super::units::Units;
 use crate::error::{Error, Result};
 
 /// Rapier handles of one arm.
@@ -36,6 +36,7 @@ fn urdf_error(path: &Path, message: String) -> Error {
 /// gravity (exact compensation), rapier's default joint damping replaced by the impedance's.
 pub fn load_arm(
     world: &mut PhysicsWorld,
+    units: &Units,
     robot: &urdf_rs::Robot,
     urdf_path: &Path,
     t_world_base: &Isometry3<f64>,
@@ -44,14 +45,28 @@ pub fn load_arm(
 ) -> Result<ArmHandles> {
     let options = UrdfLoaderOptions {
         make_roots_fixed: true,
-        shift: to_pose(t_world_base),
+        shift: units.pose(t_world_base),
+        scale: units.length(1.0),
         squeeze_empty_fixed_links: false,
         // The controller moves the springs' rest angles every tick: an arm must never sleep.
         rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
         ..Default::default()
     };
-    let loaded =
-        UrdfRobot::from_robot(robot, options, urdf_path.parent().unwrap_or(Path::new(".")));
+    // rapier3d-urdf's `scale` scales lengths only: the inertias are scaled here.
+    let mut robot_in_units = robot.clone();
+    for link in &mut robot_in_units.links {
+        let i = &mut link.inertial.inertia;
+        for v in [
+            &mut i.ixx, &mut i.ixy, &mut i.ixz, &mut i.iyy, &mut i.iyz, &mut i.izz,
+        ] {
+            *v = units.inertia(*v);
+        }
+    }
+    let loaded = UrdfRobot::from_robot(
+        &robot_in_units,
+        options,
+        urdf_path.parent().unwrap_or(Path::new(".")),
+    );
     let handles = loaded.insert_using_multibody_joints(
         &mut world.bodies,
         &mut world.colliders,

@@ -1,15 +1,16 @@
 //! The physical plant: both arms as rapier multibody articulations with joint-space springs (KUKA's
 //! joint impedance mode), the peg and the hole block, and the F/T sensor.
 //!
-//! Units are SI; rapier works in f32, so poses cross the boundary in [`convert`]. Gravity is on
+//! Outside this module units are SI; rapier works in f32 and in the world units of [`units`]
+//! (millimetres by default), and every value crosses that boundary there. Gravity is on
 //! (−z); the arms are gravity-compensated as the real LWR is, and exactly so: every arm body
 //! (links, flange, block, peg) has gravity scale 0, which is what a compensation torque g(q) from a
 //! perfect model does.
 
 pub mod arm;
-pub mod convert;
 pub mod probe;
 pub mod sensor;
+pub mod units;
 pub mod world;
 
 use cdsim_controller::controller::ControlOutput;

@@ -5,7 +5,6 @@
 use cdsim_controller::stiffness::cartesian_stiffness;
 use cdsim_controller::{CellVector, Matrix6, Vector6};
 use nalgebra::{Isometry3, Vector3};
-use rapier3d::prelude::{Real, Vector};
 use serde::Serialize;
 
 use super::world::CellWorld;
@@ -69,10 +68,6 @@ fn relative_displacement(now: &Isometry3<f64>, rest: &Isometry3<f64>) -> Vector6
     Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
-fn to_vec(v: &Vector3<f64>) -> Vector {
-    Vector::new(v.x as Real, v.y as Real, v.z as Real)
-}
-
 /// Runs the scenario's controller (kinematically) to `at_time`, freezes q and K_J, and probes.
 pub fn probe_stiffness(
     scenario: &Scenario,
@@ -131,12 +126,14 @@ pub fn probe_stiffness(
             let tau_world = obj0.rotation * Vector3::new(w[3], w[4], w[5]);
             let p_tool = tool0.translation.vector;
             {
+                let u = world.units;
                 let bodies = &mut world.world.bodies;
                 let (a, b) = (world.arms[0].flange, world.arms[1].flange);
-                bodies[b].add_force_at_point(to_vec(&f_world), to_vec(&p_tool), true);
-                bodies[b].add_torque(to_vec(&tau_world), true);
-                bodies[a].add_force_at_point(to_vec(&-f_world), to_vec(&p_tool), true);
-                bodies[a].add_torque(to_vec(&-tau_world), true);
+                let at = u.point(&p_tool);
+                bodies[b].add_force_at_point(u.force(&f_world), at, true);
+                bodies[b].add_torque(u.torque(&tau_world), true);
+                bodies[a].add_force_at_point(u.force(&-f_world), at, true);
+                bodies[a].add_torque(u.torque(&-tau_world), true);
             }
             let mut sum = Vector6::zeros();
             for step in 0..steps {

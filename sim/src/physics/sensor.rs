@@ -7,13 +7,14 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::{ColliderHandle, PhysicsWorld};
 
-use super::convert::from_pose;
+use super::units::Units;
 use crate::plant::{ContactPoint, Wrench};
 
 /// The wrench on the peg from everything it touches over a physics step of length `h`, about the
 /// origin of `t_world_sensor`, in its frame; `points` is refilled with the contacts (world).
 pub fn read(
     world: &PhysicsWorld,
+    units: &Units,
     peg: ColliderHandle,
     t_world_sensor: &Isometry3<f64>,
     h: f64,
@@ -26,7 +27,7 @@ pub fn read(
     for pair in world.narrow_phase.contact_pairs_with(peg) {
         let peg_is_first = pair.collider1 == peg;
         let c1 = &world.colliders[pair.collider1];
-        let pose1 = from_pose(c1.position());
+        let pose1 = units.pose_si(c1.position());
         for m in pair.solver_manifolds() {
             let n = Vector3::new(m.data.normal.x, m.data.normal.y, m.data.normal.z).cast::<f64>();
             for p in &m.points {
@@ -37,9 +38,9 @@ pub fn read(
                     continue;
                 }
                 let on_first = -n * lambda + t;
-                let force = if peg_is_first { on_first } else { -on_first } / h;
+                let force = units.force_si(&(if peg_is_first { on_first } else { -on_first } / h));
                 let lp = p.local_p1;
-                let point = (pose1 * Point3::new(lp.x as f64, lp.y as f64, lp.z as f64)).coords;
+                let point = (pose1 * Point3::from(units.point_si(lp))).coords;
                 f_world += force;
                 tau_world += (point - origin).cross(&force);
                 points.push(ContactPoint {

@@ -8,8 +8,8 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::prelude::*;
 
 use super::arm::{ArmHandles, load_arm};
-use super::convert::{from_pose, mat3, rotation_matrix, to_pose};
 use super::sensor;
+use super::units::{Units, mat3, rotation_matrix};
 use crate::error::{Error, Result};
 use crate::plant::ContactReading;
 use crate::scenario::Scenario;
@@ -29,6 +29,8 @@ pub struct CellWorld {
     pub t_flange_tool: Isometry3<f64>,
     /// Physics steps taken.
     pub steps: u64,
+    /// The world's units.
+    pub units: Units,
     /// The scenario file, for messages.
     source: PathBuf,
 }
@@ -40,9 +42,14 @@ impl CellWorld {
         let s = &scenario.spec;
         let (spec, peg, hole) = (&s.physics, &s.peg, &s.hole);
         let urdf_path = scenario.urdf_path();
+        let units = Units {
+            per_metre: spec.length_unit,
+        };
         let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.gravity = units.gravity(9.81);
         let ip = &mut world.integration_parameters;
+        // The "normalized" lengths below are in metres: rapier multiplies them by this.
+        ip.length_unit = spec.length_unit as Real;
         ip.num_solver_iterations = 1;
         ip.contact_recycling = false;
         ip.contact_clustering = false;
@@ -58,6 +65,7 @@ impl CellWorld {
         let robot = &scenario.robot;
         let arm_a = load_arm(
             &mut world,
+            &units,
             robot,
             &urdf_path,
             &cell.t_world_base_a,
@@ -66,6 +74,7 @@ impl CellWorld {
         )?;
         let arm_b = load_arm(
             &mut world,
+            &units,
             robot,
             &urdf_path,
             &cell.t_world_base_b,
@@ -76,11 +85,12 @@ impl CellWorld {
         let mut block = Vec::new();
         for piece in scene::hole_pieces(peg, hole, s.object.hole_axis.index()) {
             let h = piece.half_extents;
-            let c = ColliderBuilder::cuboid(h.x as Real, h.y as Real, h.z as Real)
-                .position(to_pose(&(cell.t_flange_obj * piece.pose)))
-                .density(hole.density as Real)
-                .friction(spec.friction as Real)
-                .build();
+            let c =
+                ColliderBuilder::cuboid(units.length(h.x), units.length(h.y), units.length(h.z))
+                    .position(units.pose(&(cell.t_flange_obj * piece.pose)))
+                    .density(units.density(hole.density))
+                    .friction(spec.friction as Real)
+                    .build();
             block.push(
                 world
                     .colliders
@@ -94,9 +104,9 @@ impl CellWorld {
         // have their own exact generator.
         let shape = scene::peg_shape(peg);
         let peg_collider =
-            ColliderBuilder::capsule_z(shape.half_height as Real, shape.radius as Real)
-                .position(to_pose(&(cell.t_flange_tool * shape.t_tool_centre)))
-                .density(peg.density as Real)
+            ColliderBuilder::capsule_z(units.length(shape.half_height), units.length(shape.radius))
+                .position(units.pose(&(cell.t_flange_tool * shape.t_tool_centre)))
+                .density(units.density(peg.density))
                 .friction(spec.friction as Real)
                 .build();
         let peg_handle =
@@ -121,6 +131,7 @@ impl CellWorld {
             t_flange_obj: cell.t_flange_obj,
             t_flange_tool: cell.t_flange_tool,
             steps: 0,
+            units,
             source: scenario.path.clone(),
         };
         let k = CellVector::repeat(100.0);
@@ -165,14 +176,15 @@ impl CellWorld {
                 continue;
             }
             for m in pair.solver_manifolds() {
-                if let Some(p) = m.points.iter().find(|p| (p.dist as f64) < -1e-4) {
+                let depth = |dist: Real| self.units.length_si(dist);
+                if let Some(p) = m.points.iter().find(|p| depth(p.dist) < -1e-4) {
                     return Err(Error::World {
                         path: self.source.clone(),
                         message: format!(
                             "the start pose is in collision: {} and {} overlap by {:.2} mm",
                             self.collider_name(pair.collider1),
                             self.collider_name(pair.collider2),
-                            -1e3 * p.dist as f64
+                            -1e3 * depth(p.dist)
                         ),
                     });
                 }
@@ -242,7 +254,7 @@ impl CellWorld {
                 }
             }
         }
-        m
+        m.map(|mi| self.units.inertia_si(mi))
     }
 
     /// KUKA's joint impedance: each joint a spring of stiffness k_i towards `q_rest`, damping
@@ -277,15 +289,16 @@ impl CellWorld {
                 mb.link_mut(handles.links[i])
                     .expect("link")
                     .joint
-                    .set_spring(3, k[j] as Real, rest as Real);
-                mb.damping_mut()[handles.dofs[i]] = d as Real;
+                    .set_spring(3, self.units.joint_gain(k[j]), rest as Real);
+                mb.damping_mut()[handles.dofs[i]] = self.units.joint_gain(d);
             }
         }
     }
 
     /// Pose of an arm's flange in the world.
     pub fn flange_pose(&self, arm: usize) -> Isometry3<f64> {
-        from_pose(self.world.bodies[self.arms[arm].flange].position())
+        self.units
+            .pose_si(self.world.bodies[self.arms[arm].flange].position())
     }
 
     /// Σ_obj and Σ_T in the world, as the simulator has them.
@@ -314,6 +327,7 @@ impl CellWorld {
             self.steps += 1;
             let w = sensor::read(
                 &self.world,
+                &self.units,
                 self.peg,
                 &self.sensor_pose(),
                 h,

@@ -155,6 +155,7 @@ impl PhysicsSpec {
             ("physics.contact_frequency_hz", self.contact_frequency_hz),
             ("physics.contact_damping_ratio", self.contact_damping_ratio),
             ("physics.max_joint_speed", self.max_joint_speed),
+            ("physics.length_unit", self.length_unit),
         ] {
             positive(field, v)?;
         }

@@ -207,6 +207,10 @@ pub struct PhysicsSpec {
     pub contact_damping_ratio: f64,
     /// Joint speed above which the simulation counts as diverged, rad/s.
     pub max_joint_speed: f64,
+    /// Length units of the rapier world per metre (1000: millimetres). Only the physics works in
+    /// them; everything it reports is SI. Metres (1) are what parry's f32 tolerances get wrong at
+    /// millimetre clearances.
+    pub length_unit: f64,
 }
 
 impl Default for PhysicsSpec {
@@ -220,6 +224,7 @@ impl Default for PhysicsSpec {
             contact_frequency_hz: 240.0,
             contact_damping_ratio: 1.0,
             max_joint_speed: 20.0,
+            length_unit: 1.0,
         }
     }
 }
