@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::spec::{HoleSpec, PegSpec};
+use crate::spec::{HoleSpec, PegSpec, PegTip};
 
 /// A cuboid piece: half extents and pose in the frame of its owner.
 #[derive(Clone, Copy, Debug)]
@@ -71,6 +71,17 @@ pub fn hole_pieces(peg: &PegSpec, hole: &HoleSpec, axis: usize) -> Vec<Piece> {
                     UnitQuaternion::from_rotation_matrix(&slab_frame),
                 ),
             });
+            // The wall around the chamfer, from the top face down to the wall below it.
+            let top = outer - (r + c);
+            pieces.push(Piece {
+                half_extents: Vector3::new(0.5 * top, half_width, 0.5 * c),
+                pose: Isometry3::from_parts(
+                    Translation3::from(
+                        frame * Vector3::new(r + c + 0.5 * top, 0.0, 0.0) - e * (0.5 * c),
+                    ),
+                    UnitQuaternion::from_rotation_matrix(&frame),
+                ),
+            });
         }
     }
     let u = (axis + 1) % 3;
@@ -89,24 +100,45 @@ pub fn hole_pieces(peg: &PegSpec, hole: &HoleSpec, axis: usize) -> Vec<Piece> {
     pieces
 }
 
-/// The peg as a capsule (a cylinder with a hemispherical tip of the peg's radius) in Σ_T: its
-/// tip at the origin, its axis along −z_T.
+/// The peg's shape, centred on its axis: a capsule (round tip) or a rounded cylinder (flat tip).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PegProfile {
+    /// Cylinder with a hemisphere of `radius` at each end; `half_height` is half the distance
+    /// between the two hemisphere centres.
+    Capsule { radius: f64, half_height: f64 },
+    /// Cylinder of `radius` and `half_height` (outer sizes) whose edges are rounded by
+    /// `edge_radius`: the Minkowski sum of a cylinder `edge_radius` smaller and a ball.
+    RoundCylinder {
+        radius: f64,
+        half_height: f64,
+        edge_radius: f64,
+    },
+}
+
+/// The peg in Σ_T: its tip at the origin, its axis along −z_T.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PegShape {
-    /// Radius of the cylinder and of both hemispheres (m).
-    pub radius: f64,
-    /// Half the distance between the two hemisphere centres (m).
-    pub half_height: f64,
-    /// Pose of the capsule's centre in Σ_T (axis along z).
+    pub profile: PegProfile,
+    /// Pose of the shape's centre in Σ_T (axis along z).
     pub t_tool_centre: Isometry3<f64>,
 }
 
 /// The peg of `[peg]`.
 pub fn peg_shape(peg: &PegSpec) -> PegShape {
     let r = 0.5 * peg.diameter;
+    let profile = match peg.tip {
+        PegTip::Round => PegProfile::Capsule {
+            radius: r,
+            half_height: 0.5 * peg.length - r,
+        },
+        PegTip::Flat => PegProfile::RoundCylinder {
+            radius: r,
+            half_height: 0.5 * peg.length,
+            edge_radius: peg.edge_radius,
+        },
+    };
     PegShape {
-        radius: r,
-        half_height: 0.5 * peg.length - r,
+        profile,
         t_tool_centre: Translation3::new(0.0, 0.0, -0.5 * peg.length).into(),
     }
 }

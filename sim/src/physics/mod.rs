@@ -10,6 +10,7 @@
 pub mod arm;
 pub mod probe;
 pub mod sensor;
+pub mod shapes;
 pub mod units;
 pub mod world;
 

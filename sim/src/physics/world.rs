@@ -9,11 +9,11 @@ use rapier3d::prelude::*;
 
 use super::arm::{ArmHandles, load_arm};
 use super::sensor;
+use super::shapes::{hole_colliders, peg_collider};
 use super::units::{Units, mat3, rotation_matrix};
 use crate::error::{Error, Result};
 use crate::plant::ContactReading;
 use crate::scenario::Scenario;
-use crate::scene;
 use crate::spec::PhysicsSpec;
 
 /// The rapier world of the cell and where everything is in it.
@@ -82,37 +82,26 @@ impl CellWorld {
             &qb,
         )?;
 
-        let mut block = Vec::new();
-        for piece in scene::hole_pieces(peg, hole, s.object.hole_axis.index()) {
-            let h = piece.half_extents;
-            let c =
-                ColliderBuilder::cuboid(units.length(h.x), units.length(h.y), units.length(h.z))
-                    .position(units.pose(&(cell.t_flange_obj * piece.pose)))
-                    .density(units.density(hole.density))
-                    .friction(spec.friction as Real)
-                    .build();
-            block.push(
-                world
-                    .colliders
-                    .insert_with_parent(c, arm_a.flange, &mut world.bodies),
-            );
-        }
-        // The peg is a capsule (a cylinder with a hemispherical tip of the peg's radius): parry's
-        // polyhedral contacts (rapier's cylinder, or a convex prism) against the hole's cuboids
-        // report millimetre penetrations where the exact distance is positive (measured: −2.8 mm
-        // reported, +2.3 mm true, at the mouth), which jams every insertion; capsule–cuboid contacts
-        // have their own exact generator.
-        let shape = scene::peg_shape(peg);
-        let peg_collider =
-            ColliderBuilder::capsule_z(units.length(shape.half_height), units.length(shape.radius))
-                .position(units.pose(&(cell.t_flange_tool * shape.t_tool_centre)))
-                .density(units.density(peg.density))
-                .friction(spec.friction as Real)
-                .build();
-        let peg_handle =
+        let block = hole_colliders(
+            &units,
+            &cell.t_flange_obj,
+            peg,
+            hole,
+            s.object.hole_axis.index(),
+            spec,
+        )
+        .into_iter()
+        .map(|c| {
             world
                 .colliders
-                .insert_with_parent(peg_collider, arm_b.flange, &mut world.bodies);
+                .insert_with_parent(c, arm_a.flange, &mut world.bodies)
+        })
+        .collect();
+        let peg_handle = world.colliders.insert_with_parent(
+            peg_collider(&units, &cell.t_flange_tool, peg, spec),
+            arm_b.flange,
+            &mut world.bodies,
+        );
         for arm in [&arm_a, &arm_b] {
             let mb = world
                 .multibody_joints

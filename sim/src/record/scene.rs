@@ -54,18 +54,39 @@ pub fn log_static(rec: &RecordingStream, file: &Path, scenario: &Scenario) -> Re
         .with_colors([BLOCK]),
     )
     .map_err(err)?;
-    // Rerun's capsule runs along +z from its origin between the two hemisphere centres.
     let peg = scene::peg_shape(&s.peg);
-    let start = peg.t_tool_centre.translation.vector - Vector3::z() * peg.half_height;
-    rec.log_static(
-        "world/tool/peg",
-        &rerun::Capsules3D::from_lengths_and_radii(
-            [(2.0 * peg.half_height) as f32],
-            [peg.radius as f32],
-        )
-        .with_translations([v3(&start)])
-        .with_colors([PEG]),
-    )
+    let centre = peg.t_tool_centre.translation.vector;
+    match peg.profile {
+        scene::PegProfile::Capsule {
+            radius,
+            half_height,
+        } => {
+            // Rerun's capsule runs along +z from its origin between the two hemisphere centres.
+            let start = centre - Vector3::z() * half_height;
+            rec.log_static(
+                "world/tool/peg",
+                &rerun::Capsules3D::from_lengths_and_radii(
+                    [(2.0 * half_height) as f32],
+                    [radius as f32],
+                )
+                .with_translations([v3(&start)])
+                .with_colors([PEG]),
+            )
+        }
+        scene::PegProfile::RoundCylinder {
+            radius,
+            half_height,
+            ..
+        } => rec.log_static(
+            "world/tool/peg",
+            &rerun::Cylinders3D::from_lengths_and_radii(
+                [(2.0 * half_height) as f32],
+                [radius as f32],
+            )
+            .with_centers([v3(&centre)])
+            .with_colors([PEG]),
+        ),
+    }
     .map_err(err)?;
     // Colours are static; the shapes themselves are sent as columns.
     rec.log_static(

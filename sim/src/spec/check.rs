@@ -181,6 +181,25 @@ fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
     positive("peg.diameter", peg.diameter)?;
     positive("peg.length", peg.length)?;
     positive("peg.density", peg.density)?;
+    positive("peg.edge_radius", peg.edge_radius)?;
+    if 2.0 * peg.edge_radius >= peg.diameter.min(peg.length) {
+        return Err(invalid(
+            "peg.edge_radius",
+            format!(
+                "= {} m: must be below half the peg's diameter and length",
+                peg.edge_radius
+            ),
+        ));
+    }
+    if peg.length < peg.diameter {
+        return Err(invalid(
+            "peg.length",
+            format!(
+                "= {} m is shorter than the diameter ({} m)",
+                peg.length, peg.diameter
+            ),
+        ));
+    }
     if !(hole.clearance.is_finite() && hole.clearance > 0.0) {
         return Err(invalid(
             "hole.clearance",
@@ -211,10 +230,18 @@ fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
             ),
         ));
     }
-    if !(hole.chamfer.is_finite() && hole.chamfer >= 0.0 && hole.chamfer < hole.depth) {
+    let wall = 0.5 * hole.block_width - radius - 0.001;
+    if !(hole.chamfer.is_finite()
+        && hole.chamfer >= 0.0
+        && hole.chamfer < hole.depth
+        && hole.chamfer < wall)
+    {
         return Err(invalid(
             "hole.chamfer",
-            format!("= {} m must be in [0, depth)", hole.chamfer),
+            format!(
+                "= {} m must be in [0, min(depth, {:.4} m)): below the hole's depth, with 1 mm of wall around it",
+                hole.chamfer, wall
+            ),
         ));
     }
     Ok(())

@@ -229,6 +229,19 @@ impl Default for PhysicsSpec {
     }
 }
 
+/// The end of the peg that enters the hole.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum PegTip {
+    /// A flat end face with a filleted edge of `edge_radius` (a rounded cylinder): it can wedge
+    /// and jam at the mouth as real pegs do. Needs the millimetre world
+    /// (`physics.length_unit = 1000`): in metres parry's f32 contacts of it are wrong.
+    Flat,
+    /// A hemispherical end of the peg's radius (a capsule): self-centring.
+    #[default]
+    Round,
+}
+
 /// `[peg]`: a round peg on arm B's flange, its tip at Σ_T, its axis along −z_T.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -239,6 +252,10 @@ pub struct PegSpec {
     pub length: f64,
     /// Density, kg/m³ (steel).
     pub density: f64,
+    /// `flat` or `round`.
+    pub tip: PegTip,
+    /// Radius of the fillet on the flat tip's edge (and the base's), m.
+    pub edge_radius: f64,
 }
 
 impl Default for PegSpec {
@@ -247,6 +264,8 @@ impl Default for PegSpec {
             diameter: 0.020,
             length: 0.080,
             density: 7850.0,
+            tip: PegTip::Round,
+            edge_radius: 0.0005,
         }
     }
 }
