@@ -45,6 +45,7 @@ impl Event {
 #[derive(Clone, Debug)]
 pub struct InsertionEvents {
     axis: usize,
+    t_obj_hole: nalgebra::Isometry3<f64>,
     hole_radius: f64,
     hole_depth: f64,
     contact_seen: bool,
@@ -57,6 +58,7 @@ impl InsertionEvents {
         let s = &scenario.spec;
         Self {
             axis: s.object.hole_axis.index(),
+            t_obj_hole: scenario.t_obj_hole(),
             hole_radius: hole_radius(&s.peg, &s.hole),
             hole_depth: s.hole.depth,
             contact_seen: false,
@@ -64,9 +66,13 @@ impl InsertionEvents {
         }
     }
 
-    /// Where the tip of `sample` is relative to the hole.
+    /// Where the tip of `sample` is relative to the physical hole.
     pub fn tip(&self, sample: &Sample) -> TipState {
-        TipState::of(&sample.t_world_obj, &sample.t_world_tool, self.axis)
+        TipState::of(
+            &(sample.t_world_obj * self.t_obj_hole),
+            &sample.t_world_tool,
+            self.axis,
+        )
     }
 
     /// Whether the tip is inside the hole at the completion depth.

@@ -87,10 +87,10 @@ impl Run {
             start.q,
             self.controller.k_cms(),
         );
-        let mut insertion = start
-            .contact
-            .is_some()
-            .then(|| InsertionMetrics::new(start, self.scenario.hole_axis(), dt));
+        let mut insertion = start.contact.is_some().then(|| {
+            let axis = self.scenario.t_obj_hole().rotation * self.scenario.hole_axis();
+            InsertionMetrics::new(start, axis, dt)
+        });
         let mut detector = InsertionEvents::new(&self.scenario);
         let mut events = Vec::new();
         let mut q_measured = start.q;

@@ -110,9 +110,14 @@ impl Scenario {
         self.spec.joint_stiffness()
     }
 
-    /// The unit hole axis in Σ_obj.
+    /// The unit hole axis in Σ_obj: where the controller plans the insertion.
     pub fn hole_axis(&self) -> Vector3<f64> {
         Vector3::ith(self.spec.object.hole_axis.index(), 1.0)
+    }
+
+    /// `T_obj_hole`: where the physical hole is in Σ_obj (`task.hole_*_error`).
+    pub fn t_obj_hole(&self) -> Isometry3<f64> {
+        crate::scene::t_obj_hole(&self.spec.task, self.spec.object.hole_axis.index())
     }
 
     /// The start configuration: `q_init` with arm B moved (by IK) so that the peg starts at the

@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::spec::{HoleSpec, PegSpec, PegTip};
+use crate::spec::{HoleSpec, PegSpec, PegTip, TaskSpec};
 
 /// A cuboid piece: half extents and pose in the frame of its owner.
 #[derive(Clone, Copy, Debug)]
@@ -163,4 +163,21 @@ impl TipState {
             lateral: (p.coords - e * along).norm(),
         }
     }
+}
+
+/// `T_obj_hole`: the physical hole's frame (its mouth, axes of Σ_obj) in Σ_obj, displaced by
+/// `task.hole_position_error` and tilted by `task.hole_orientation_error` about the two axes
+/// perpendicular to the hole axis `axis`, in x, y, z order. The identity without errors.
+pub fn t_obj_hole(task: &TaskSpec, axis: usize) -> Isometry3<f64> {
+    let mut perpendicular = (0..3).filter(|&i| i != axis);
+    let (u, v) = match (perpendicular.next(), perpendicular.next()) {
+        (Some(u), Some(v)) => (Vector3::ith(u, 1.0), Vector3::ith(v, 1.0)),
+        _ => return Isometry3::identity(),
+    };
+    let [eu, ev] = task.hole_position_error;
+    let [ru, rv] = task.hole_orientation_error;
+    Isometry3::from_parts(
+        Translation3::from(u * eu + v * ev),
+        UnitQuaternion::from_scaled_axis(u * ru + v * rv),
+    )
 }

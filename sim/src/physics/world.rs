@@ -84,7 +84,7 @@ impl CellWorld {
 
         let block = hole_colliders(
             &units,
-            &cell.t_flange_obj,
+            &(cell.t_flange_obj * scenario.t_obj_hole()),
             peg,
             hole,
             s.object.hole_axis.index(),

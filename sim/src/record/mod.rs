@@ -124,7 +124,7 @@ impl Recorder {
             opts,
             every: (control_rate_hz / opts.rate_hz).round().max(1.0) as u64,
             k_des,
-            hole_axis: scenario.hole_axis(),
+            hole_axis: scenario.t_obj_hole().rotation * scenario.hole_axis(),
             scalars: Columns::default(),
             poses: Columns::default(),
             ellipsoids: Columns::default(),

@@ -43,7 +43,15 @@ pub fn log_static(rec: &RecordingStream, file: &Path, scenario: &Scenario) -> Re
     rec.log_static("world/object/axes", &axes).map_err(err)?;
     rec.log_static("world/tool/axes", &axes).map_err(err)?;
     let s = &scenario.spec;
-    let pieces = scene::hole_pieces(&s.peg, &s.hole, s.object.hole_axis.index());
+    // The block where it physically is (`task.hole_*_error` off Σ_obj).
+    let t_obj_hole = scenario.t_obj_hole();
+    let pieces: Vec<scene::Piece> = scene::hole_pieces(&s.peg, &s.hole, s.object.hole_axis.index())
+        .into_iter()
+        .map(|p| scene::Piece {
+            pose: t_obj_hole * p.pose,
+            ..p
+        })
+        .collect();
     rec.log_static(
         "world/object/block",
         &rerun::Boxes3D::from_centers_and_half_sizes(

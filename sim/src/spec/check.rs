@@ -142,7 +142,9 @@ impl TaskSpec {
         non_negative("task.hold", self.hold)?;
         non_negative("task.depth", self.depth)?;
         validate::finite("task.misalignment_offset", &self.misalignment_offset)?;
-        validate::finite("task.misalignment_tilt", &self.misalignment_tilt)
+        validate::finite("task.misalignment_tilt", &self.misalignment_tilt)?;
+        validate::finite("task.hole_position_error", &self.hole_position_error)?;
+        validate::finite("task.hole_orientation_error", &self.hole_orientation_error)
     }
 }
 

@@ -169,6 +169,12 @@ pub struct TaskSpec {
     pub misalignment_offset: [f64; 2],
     /// Start tilt of the peg about those two axes, rad.
     pub misalignment_tilt: [f64; 2],
+    /// Where the physical hole is off the hole the controller plans for: a shift of its mouth, m,
+    /// along the two axes of Σ_obj perpendicular to the hole axis, in x, y, z order (hole along
+    /// z: [x, y]; along x: [y, z]; along y: [x, z]).
+    pub hole_position_error: [f64; 2],
+    /// A tilt of the physical hole about the same two axes (about its mouth), rad.
+    pub hole_orientation_error: [f64; 2],
 }
 
 impl Default for TaskSpec {
@@ -181,6 +187,8 @@ impl Default for TaskSpec {
             sample_rate_hz: 50.0,
             misalignment_offset: [0.0, 0.0],
             misalignment_tilt: [0.0, 0.0],
+            hole_position_error: [0.0, 0.0],
+            hole_orientation_error: [0.0, 0.0],
         }
     }
 }
@@ -224,7 +232,7 @@ impl Default for PhysicsSpec {
             contact_frequency_hz: 240.0,
             contact_damping_ratio: 1.0,
             max_joint_speed: 20.0,
-            length_unit: 1.0,
+            length_unit: 1000.0,
         }
     }
 }
@@ -235,7 +243,9 @@ impl Default for PhysicsSpec {
 pub enum PegTip {
     /// A flat end face with a filleted edge of `edge_radius` (a rounded cylinder): it can wedge
     /// and jam at the mouth as real pegs do. Needs the millimetre world
-    /// (`physics.length_unit = 1000`): in metres parry's f32 contacts of it are wrong.
+    /// (`physics.length_unit = 1000`, the default): in metres parry's f32 contacts of it are wrong.
+    /// Not yet the default: its contact impulses read about twice the force the arms' springs
+    /// hold at rest (coincident manifold points; see the README, "contacts").
     Flat,
     /// A hemispherical end of the peg's radius (a capsule): self-centring.
     #[default]
