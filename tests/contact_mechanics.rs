@@ -57,7 +57,10 @@ fn sliding_along_the_bore_the_wall_pulls_back_with_mu_times_the_normal_load() {
     for mu in [0.2, 0.4] {
         let (friction, normal, ticks) = slide(mu);
         assert!(ticks > 500, "μ {mu}: the peg slid for only {ticks} ticks");
-        assert!(normal > 0.1 * ticks as f64, "μ {mu}: no normal load ({normal} N·ticks)");
+        assert!(
+            normal > 0.1 * ticks as f64,
+            "μ {mu}: no normal load ({normal} N·ticks)"
+        );
         // The friction on the peg points out of the hole (+z) while it moves in.
         let ratio = friction / normal;
         eprintln!(
@@ -77,4 +80,82 @@ fn the_friction_check_tells_a_doubled_coefficient_apart() {
     let (friction, normal, _) = slide(0.8);
     let ratio = friction / normal;
     assert!((ratio - 0.4).abs() > 0.5 * 0.4, "ratio {ratio:.4}");
+}
+
+/// Axial and lateral (radial, towards the hole axis) force on the peg summed over the ticks in
+/// which it touches only the chamfer, sliding down it, for a friction coefficient `mu`.
+fn chamfer_crossing(mu: f64) -> (f64, f64, usize) {
+    let mut s = cdsim_suite::load("hole_z");
+    s.spec.physics.friction = mu;
+    s.spec.peg.tip = cdsim::spec::PegTip::Flat;
+    s.spec.hole.chamfer = 0.002;
+    s.spec.task.misalignment_offset = [0.0; 2];
+    s.spec.task.misalignment_tilt = [0.0; 2];
+    s.spec.task.hole_position_error = [0.0015, 0.0];
+    let hole = s.t_obj_hole();
+    let radius = cdsim::scene::hole_radius(&s.spec.peg, &s.spec.hole);
+    let mut run = Run::new(&s, Some(Mode::Fixed)).unwrap();
+    let mut plant = plants::build(PlantKind::Physics, &run).unwrap();
+    let (mut axial, mut lateral, mut ticks) = (0.0, 0.0, 0);
+    let mut observe = |_: &Tick, _: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
+        let t_world_hole = sample.t_world_obj * hole;
+        let c = sample.contact.as_ref().unwrap();
+        if c.points.is_empty() {
+            return Ok(());
+        }
+        // Only chamfer contacts: every point between the mouth and the chamfer's foot, outside
+        // the bore's radius.
+        let mut f = Vector3::zeros();
+        for p in &c.points {
+            let local = t_world_hole.inverse() * nalgebra::Point3::from(p.point);
+            let r = local.coords.xy().norm();
+            if !(local.z < -1e-5 && local.z > -0.002 + 1e-4 && r > radius + 1e-4) {
+                return Ok(());
+            }
+            f += t_world_hole.rotation.inverse() * p.force;
+        }
+        // Radial direction of the (single-sided) contact: from the hole axis to the peg's tip.
+        let tip =
+            t_world_hole.inverse() * nalgebra::Point3::from(sample.t_world_tool.translation.vector);
+        let inward = -tip.coords.xy().normalize();
+        axial += f.z;
+        lateral += f.xy().dot(&inward);
+        ticks += 1;
+        Ok(())
+    };
+    let summary = run.execute(plant.as_mut(), &mut [&mut observe]);
+    assert!(summary.error.is_none(), "{:?}", summary.error);
+    (axial, lateral, ticks)
+}
+
+/// Quasi-static sliding down a 45° chamfer (Coulomb on an inclined face). In the plane of the
+/// hole axis z (up, out of the hole) and the radial direction r (outwards), the chamfer face's
+/// normal into the hole is n = (−1, 1)/√2 and the peg's edge slides down it along
+/// d = (−1, −1)/√2. The wall's force on the peg is N·n plus friction μN against the sliding,
+/// −μN·d: F = N/√2 · (μ − 1, 1 + μ). So the axial force over the inward lateral force is
+/// (1 + μ)/(1 − μ) whatever N is (1.5 at μ = 0.2, 2.33 at μ = 0.4): for a face at angle α to the
+/// axis, (sin α + μ cos α)/(cos α − μ sin α). The flat peg is used (its edge rides on the face; a
+/// hemispherical tip would touch the chamfer's rim instead); only ticks in which every contact
+/// point is on the chamfer count.
+#[test]
+fn crossing_the_45_degree_chamfer_the_force_ratio_is_coulombs() {
+    let coulomb = |mu: f64| (1.0 + mu) / (1.0 - mu);
+    let mut ratios = Vec::new();
+    for mu in [0.2, 0.4] {
+        let (axial, lateral, ticks) = chamfer_crossing(mu);
+        let ratio = axial / lateral;
+        eprintln!(
+            "μ {mu}: on the chamfer for {ticks} ticks, axial/lateral = {ratio:.4} (Coulomb: {:.4})",
+            coulomb(mu)
+        );
+        assert!(ticks >= 20, "μ {mu}: only {ticks} ticks on the chamfer");
+        assert!(
+            (ratio - coulomb(mu)).abs() < 0.1 * coulomb(mu),
+            "μ {mu}: axial/lateral {ratio:.4}, Coulomb {:.4}",
+            coulomb(mu)
+        );
+        ratios.push(ratio);
+    }
+    // A model with μ off by 2× (0.2 for 0.4) is outside the band.
+    assert!((ratios[0] - coulomb(0.4)).abs() > 0.1 * coulomb(0.4));
 }
