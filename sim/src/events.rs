@@ -1,22 +1,44 @@
 //! Insertion events, detected once per tick by the loop; the summary's insertion metrics and the
 //! recording both take them from here, so they cannot disagree.
 
+use std::collections::VecDeque;
+
+use nalgebra::Vector3;
+
 use crate::plant::Sample;
 use crate::scenario::Scenario;
 use crate::scene::{TipState, hole_radius};
+use crate::trajectory::InsertionTrajectory;
 
 /// Share of the hole depth the tip must reach for the insertion to count as complete.
 pub const COMPLETE_DEPTH_SHARE: f64 = 0.95;
 /// How far outside the hole radius the tip may be and still count as inside (m).
 pub const INSIDE_TOLERANCE_M: f64 = 1e-3;
+/// How far the peg's axis may be tilted from the hole's for a complete insertion (rad).
+pub const ALIGNED_WITHIN_RAD: f64 = 0.05;
+/// A jam: over this window (s) …
+pub const JAM_WINDOW_S: f64 = 0.2;
+/// … the tip advanced less than this (m) …
+pub const JAM_PROGRESS_M: f64 = 1e-4;
+/// … while the trajectory asked for it at least this much deeper (m) …
+pub const JAM_LAG_M: f64 = 1e-3;
+/// … and the hole pushed back along its axis with at least this force (N).
+pub const JAM_FORCE_N: f64 = 0.5;
 
 /// What happened.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EventKind {
     /// The peg touched something for the first time (plants with contact sensing only).
     FirstContact,
-    /// The tip is inside the hole at ≥ [`COMPLETE_DEPTH_SHARE`] of its depth, for the first time.
+    /// The tip is inside the hole at ≥ [`COMPLETE_DEPTH_SHARE`] of its depth (and not below its
+    /// bottom), the peg within [`ALIGNED_WITHIN_RAD`] of the hole's axis, for the first time.
     InsertionComplete {
+        /// Depth of the tip below the mouth (m).
+        depth_m: f64,
+    },
+    /// The insertion stalled while pushing, before it was complete (see [`JAM_WINDOW_S`] and the
+    /// constants after it), for the first time.
+    Jam {
         /// Depth of the tip below the mouth (m).
         depth_m: f64,
     },
@@ -37,6 +59,20 @@ impl Event {
             EventKind::InsertionComplete { depth_m } => {
                 format!("insertion complete: depth {:.2} mm", 1e3 * depth_m)
             }
+            EventKind::Jam { depth_m } => format!(
+                "jammed at depth {:.2} mm: the tip advanced < {:.2} mm in {:.0} ms while pushing",
+                1e3 * depth_m,
+                1e3 * JAM_PROGRESS_M,
+                1e3 * JAM_WINDOW_S
+            ),
+        }
+    }
+
+    /// The recording's log level.
+    pub fn level(&self) -> &'static str {
+        match self.kind {
+            EventKind::Jam { .. } => "WARN",
+            _ => "INFO",
         }
     }
 }
@@ -48,21 +84,35 @@ pub struct InsertionEvents {
     t_obj_hole: nalgebra::Isometry3<f64>,
     hole_radius: f64,
     hole_depth: f64,
+    trajectory: InsertionTrajectory,
+    /// Hole axis in Σ_obj (the physical hole's).
+    axis_obj: Vector3<f64>,
+    /// The last depths, over [`JAM_WINDOW_S`].
+    depths: VecDeque<f64>,
+    window: usize,
     contact_seen: bool,
     complete_seen: bool,
+    jam_seen: bool,
 }
 
 impl InsertionEvents {
-    /// For the scenario's hole.
-    pub fn new(scenario: &Scenario) -> Self {
+    /// For the scenario's hole, the run's trajectory and control period `dt`.
+    pub fn new(scenario: &Scenario, trajectory: &InsertionTrajectory, dt: f64) -> Self {
         let s = &scenario.spec;
+        let t_obj_hole = scenario.t_obj_hole();
+        let window = ((JAM_WINDOW_S / dt).round() as usize).max(1);
         Self {
             axis: s.object.hole_axis.index(),
-            t_obj_hole: scenario.t_obj_hole(),
+            t_obj_hole,
             hole_radius: hole_radius(&s.peg, &s.hole),
             hole_depth: s.hole.depth,
+            trajectory: *trajectory,
+            axis_obj: t_obj_hole.rotation * scenario.hole_axis(),
+            depths: VecDeque::with_capacity(window + 1),
+            window,
             contact_seen: false,
             complete_seen: false,
+            jam_seen: false,
         }
     }
 
@@ -75,14 +125,54 @@ impl InsertionEvents {
         )
     }
 
-    /// Whether the tip is inside the hole at the completion depth.
+    /// Whether the tip is inside the hole between the completion depth and the bottom, the peg
+    /// aligned with the hole.
     pub fn is_complete(&self, tip: &TipState) -> bool {
         tip.lateral < self.hole_radius + INSIDE_TOLERANCE_M
             && tip.depth >= COMPLETE_DEPTH_SHARE * self.hole_depth
+            && tip.depth <= self.hole_depth + INSIDE_TOLERANCE_M
+            && tip.tilt <= ALIGNED_WITHIN_RAD
     }
 
-    /// Appends to `out` the events of the sample taken at `t`.
-    pub fn detect(&mut self, t: f64, sample: &Sample, tip: &TipState, out: &mut Vec<Event>) {
+    /// Whether the insertion stalls while pushing: short of complete, the depth over the last
+    /// window advanced less than [`JAM_PROGRESS_M`], the trajectory (at `t_control`) asks for
+    /// [`JAM_LAG_M`] more, and the hole pushes back along its axis with ≥ [`JAM_FORCE_N`].
+    fn is_jammed(&self, t_control: f64, sample: &Sample, tip: &TipState) -> bool {
+        let Some(contact) = &sample.contact else {
+            return false;
+        };
+        if self.depths.len() <= self.window || self.is_complete(tip) {
+            return false;
+        }
+        let progress = tip.depth - self.depths[0];
+        let target = self.trajectory.sample(t_control).pose.translation.vector;
+        let commanded = -target.dot(&self.trajectory.axis);
+        let axis_world = sample.t_world_obj.rotation * self.axis_obj;
+        let push_back = contact.wrench.force_world.dot(&axis_world);
+        progress < JAM_PROGRESS_M && commanded - tip.depth > JAM_LAG_M && push_back >= JAM_FORCE_N
+    }
+
+    /// Appends to `out` the events of the sample taken at `t` (the controller's time of the tick
+    /// is `t_control`).
+    pub fn detect(
+        &mut self,
+        t_control: f64,
+        t: f64,
+        sample: &Sample,
+        tip: &TipState,
+        out: &mut Vec<Event>,
+    ) {
+        self.depths.push_back(tip.depth);
+        if self.depths.len() > self.window + 1 {
+            self.depths.pop_front();
+        }
+        if !self.jam_seen && !self.complete_seen && self.is_jammed(t_control, sample, tip) {
+            self.jam_seen = true;
+            out.push(Event {
+                t,
+                kind: EventKind::Jam { depth_m: tip.depth },
+            });
+        }
         if !self.contact_seen && sample.contact.as_ref().is_some_and(|c| c.in_contact()) {
             self.contact_seen = true;
             out.push(Event {

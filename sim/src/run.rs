@@ -91,7 +91,7 @@ impl Run {
             let axis = self.scenario.t_obj_hole().rotation * self.scenario.hole_axis();
             InsertionMetrics::new(start, axis, dt)
         });
-        let mut detector = InsertionEvents::new(&self.scenario);
+        let mut detector = InsertionEvents::new(&self.scenario, &self.trajectory, dt);
         let mut events = Vec::new();
         let mut q_measured = start.q;
         let plant_name = plant.name();
@@ -124,7 +124,7 @@ impl Run {
             let t = t_control + dt;
             let tip = detector.tip(sample);
             events.clear();
-            detector.detect(t, sample, &tip, &mut events);
+            detector.detect(t_control, t, sample, &tip, &mut events);
             let tick = Tick {
                 step,
                 t_control,

@@ -150,6 +150,8 @@ pub struct TipState {
     pub depth: f64,
     /// Distance from the hole axis (m).
     pub lateral: f64,
+    /// Angle between the peg's axis and the hole's (rad).
+    pub tilt: f64,
 }
 
 impl TipState {
@@ -158,9 +160,12 @@ impl TipState {
         let p = t_world_obj.inverse() * Point3::from(t_world_tool.translation.vector);
         let e = Vector3::ith(axis, 1.0);
         let along = p.coords.dot(&e);
+        // The peg runs along −z_T, into the hole along −e: z_T against −e.
+        let z_tool = t_world_obj.inverse_transform_vector(&(t_world_tool.rotation * Vector3::z()));
         TipState {
             depth: -along,
             lateral: (p.coords - e * along).norm(),
+            tilt: z_tool.dot(&-e).clamp(-1.0, 1.0).acos(),
         }
     }
 }

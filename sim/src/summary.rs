@@ -170,6 +170,13 @@ impl fmt::Display for Summary {
                         .map_or("—".into(), |t| format!("{t:.3} s"))
                 ),
             )?;
+            if let (true, Some(t), Some(d)) = (p.jammed, p.jam_time_s, p.jam_depth_m) {
+                row(
+                    f,
+                    "jammed",
+                    format!("at t = {t:.3} s, depth {:.2} mm", 1e3 * d),
+                )?;
+            }
             row(
                 f,
                 "peak force total/lat/axial",

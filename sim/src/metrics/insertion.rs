@@ -24,6 +24,11 @@ pub struct InsertionSummary {
     pub time_to_insert_s: Option<f64>,
     /// First time the peg touched anything (s).
     pub first_contact_s: Option<f64>,
+    /// The insertion stalled while pushing before it was complete (it may have freed later).
+    pub jammed: bool,
+    /// When it first jammed (s), and the tip's depth then (m).
+    pub jam_time_s: Option<f64>,
+    pub jam_depth_m: Option<f64>,
     /// Largest total contact force on the peg (N), on its 10 ms moving average (as the other
     /// peaks below).
     pub peak_contact_force_n: f64,
@@ -140,6 +145,11 @@ impl Observer for InsertionMetrics {
                     s.time_to_insert_s = Some(e.t);
                 }
                 EventKind::FirstContact => s.first_contact_s = Some(e.t),
+                EventKind::Jam { depth_m } => {
+                    s.jammed = true;
+                    s.jam_time_s = Some(e.t);
+                    s.jam_depth_m = Some(depth_m);
+                }
             }
         }
         s.object_displacement_m = s

@@ -383,7 +383,7 @@ impl Observer for Recorder {
     fn observe(&mut self, tick: &Tick<'_>, out: &ControlOutput, sample: &Sample) -> Result<()> {
         let now: Now = ((tick.step + 1) as i64, tick.t);
         for e in tick.events {
-            self.event(now, "INFO", &e.text())?;
+            self.event(now, e.level(), &e.text())?;
         }
         if out.diagnostics.limit_active && !self.saw_limit {
             self.saw_limit = true;
