@@ -238,6 +238,30 @@ pub fn same_trace_fixed(scenario: &Scenario) -> Result<Scenario> {
     Ok(s)
 }
 
+/// The isotropic run of the comparison: the scenario with K_des's translational block replaced by
+/// its value along the hole axis in every direction (as stiff sideways as along the hole: what
+/// pushing through friction needs without shaping), tracked by cds_cms.
+pub fn isotropic(scenario: &Scenario) -> Result<Scenario> {
+    let k_des = scenario.k_desired()?;
+    let a = scenario.spec.object.hole_axis.index();
+    let axial = k_des[(a, a)];
+    let mut s = scenario.clone();
+    let mut k = k_des;
+    for i in 0..3 {
+        for j in 0..3 {
+            k[(i, j)] = if i == j { axial } else { 0.0 };
+        }
+    }
+    s.spec.stiffness = crate::spec::StiffnessSpec {
+        translational: None,
+        rotational: None,
+        matrix: Some(crate::report::rows(&k)),
+    };
+    s.spec.controller.mode = Mode::CdsCms;
+    s.k_desired()?;
+    Ok(s)
+}
+
 fn stdout_error(cause: std::io::Error) -> Error {
     Error::Io {
         path: "<stdout>".into(),
@@ -354,15 +378,15 @@ pub fn check(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<(
     }
 }
 
-/// `cdsim compare`: cds_cms, cms_only and the same-trace fixed profile of each scenario in the
-/// physics, as a markdown table; each run's summary is also written to `summaries` if given
+/// `cdsim compare`: cds_cms, cms_only, the same-trace fixed profile and the isotropic stiffness of
+/// each scenario in the physics, as a markdown table (e_K against each run's own target); each run's summary is also written to `summaries` if given
 /// (`<scenario>_<label>.json`).
 pub fn compare_modes(
     paths: &[PathBuf],
     summaries: Option<&Path>,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let header = "| scenario | mode | e_K final | success | time to insert (s) | peak lateral force (N) |\n|---|---|---|---|---|---|\n";
+    let header = "| scenario | mode | e_K final | success | jammed | time to insert (s) | peak lateral force (N) | peak axial force (N) |\n|---|---|---|---|---|---|---|---|\n";
     out.write_all(header.as_bytes()).map_err(stdout_error)?;
     for path in paths {
         let scenario = Scenario::load(path)?;
@@ -375,6 +399,12 @@ pub fn compare_modes(
                 same_trace_fixed(&scenario)?,
                 Mode::Fixed,
             ),
+            (
+                "isotropic (K_des axial in every direction)",
+                "isotropic",
+                isotropic(&scenario)?,
+                Mode::CdsCms,
+            ),
         ];
         for (label, file_label, s, mode) in runs {
             let r = run_physics(&s, mode)?;
@@ -383,12 +413,14 @@ pub fn compare_modes(
             }
             let p = r.physics.clone().unwrap_or_default();
             let row = format!(
-                "| {} | {label} | {:.1} % | {} | {} | {:.2} |\n",
+                "| {} | {label} | {:.1} % | {} | {} | {} | {:.2} | {:.2} |\n",
                 scenario.spec.name,
                 100.0 * r.e_k_final,
                 if p.success { "yes" } else { "no" },
+                p.jam_time_s.map_or("no".into(), |t| format!("at {t:.3} s")),
                 p.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
-                p.peak_lateral_force_n
+                p.peak_lateral_force_n,
+                p.peak_axial_force_n
             );
             out.write_all(row.as_bytes()).map_err(stdout_error)?;
         }
