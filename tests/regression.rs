@@ -119,3 +119,18 @@ fn baselines_record_the_locked_rapier_version() {
         assert_eq!(base.rapier_version, rapier3d_version());
     }
 }
+
+#[test]
+fn a_float_level_change_of_representation_stays_within_tolerance() {
+    // The same physics in units of 1/1024 m instead of millimetres rounds differently everywhere:
+    // the tolerances must absorb that (measured: at most 30 % of a tolerance, on hole_y cds_cms),
+    // while friction × 2 moves peak forces past them (doubled_friction_fails_the_check).
+    let mut s = cdsim_suite::load("hole_y");
+    let base = baseline::load(&baseline::baseline_path(&s.path, "hole_y"), "hole_y").unwrap();
+    s.spec.physics.length_unit = 1024.0;
+    let now = baseline::run_physics(&s, Mode::CdsCms).unwrap();
+    let rows = baseline::compare(Mode::CdsCms, &base.modes["cds_cms"], &now);
+    assert!(rows.iter().all(|r| r.pass), "{}", baseline::table(&rows));
+    // It is a real perturbation, not the same numbers.
+    assert!(rows.iter().any(|r| r.now.to_bits() != r.baseline.to_bits()));
+}
