@@ -9,25 +9,41 @@
 //! (`task.hole_position_error`), the chamfer guides the peg in, and the arms' lateral stiffness
 //! presses it on the wall for the rest of the stroke.
 
-use cdsim::observer::Tick;
+use cdsim::Scenario;
+use cdsim::observer::{Observer, Tick};
 use cdsim::plant::Sample;
 use cdsim::plants::{self, PlantKind};
 use cdsim::run::Run;
+use cdsim::spec::PegTip;
 use cdsim_controller::controller::{ControlOutput, Mode};
 use nalgebra::Vector3;
+
+/// hole_z with friction `mu`, a 2 mm chamfer, the physical hole `error` m off along x, the peg
+/// starting on the nominal axis.
+fn cell(mu: f64, tip: PegTip, error: f64) -> Scenario {
+    let mut s = cdsim_suite::load("hole_z");
+    s.spec.physics.friction = mu;
+    s.spec.peg.tip = tip;
+    s.spec.hole.chamfer = 0.002;
+    s.spec.task.misalignment_offset = [0.0; 2];
+    s.spec.task.misalignment_tilt = [0.0; 2];
+    s.spec.task.hole_position_error = [error, 0.0];
+    s
+}
+
+/// Runs `s` in the physics with fixed joint stiffness, every tick shown to `observe`.
+fn run(s: &Scenario, observe: &mut dyn Observer) {
+    let mut run = Run::new(s, Some(Mode::Fixed)).unwrap();
+    let mut plant = plants::build(PlantKind::Physics, &run).unwrap();
+    let summary = run.execute(plant.as_mut(), &mut [observe]);
+    assert!(summary.error.is_none(), "{:?}", summary.error);
+}
 
 /// Axial friction and normal load summed over the ticks in which the peg slides into the bore
 /// (tip 5–35 mm deep, moving), for a friction coefficient `mu`.
 fn slide(mu: f64) -> (f64, f64, usize) {
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.physics.friction = mu;
-    s.spec.hole.chamfer = 0.002;
-    s.spec.task.misalignment_offset = [0.0; 2];
-    s.spec.task.misalignment_tilt = [0.0; 2];
-    s.spec.task.hole_position_error = [0.001, 0.0];
+    let s = cell(mu, PegTip::Round, 0.001);
     let axis = Vector3::z();
-    let mut run = Run::new(&s, Some(Mode::Fixed)).unwrap();
-    let mut plant = plants::build(PlantKind::Physics, &run).unwrap();
     let (mut friction, mut normal, mut ticks) = (0.0, 0.0, 0);
     let mut last_depth = f64::NAN;
     let mut observe = |tick: &Tick, _: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
@@ -47,8 +63,7 @@ fn slide(mu: f64) -> (f64, f64, usize) {
         ticks += 1;
         Ok(())
     };
-    let summary = run.execute(plant.as_mut(), &mut [&mut observe]);
-    assert!(summary.error.is_none(), "{:?}", summary.error);
+    run(&s, &mut observe);
     (friction, normal, ticks)
 }
 
@@ -85,17 +100,9 @@ fn the_friction_check_tells_a_doubled_coefficient_apart() {
 /// Axial and lateral (radial, towards the hole axis) force on the peg summed over the ticks in
 /// which it touches only the chamfer, sliding down it, for a friction coefficient `mu`.
 fn chamfer_crossing(mu: f64) -> (f64, f64, usize) {
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.physics.friction = mu;
-    s.spec.peg.tip = cdsim::spec::PegTip::Flat;
-    s.spec.hole.chamfer = 0.002;
-    s.spec.task.misalignment_offset = [0.0; 2];
-    s.spec.task.misalignment_tilt = [0.0; 2];
-    s.spec.task.hole_position_error = [0.0015, 0.0];
+    let s = cell(mu, PegTip::Flat, 0.0015);
     let hole = s.t_obj_hole();
     let radius = cdsim::scene::hole_radius(&s.spec.peg, &s.spec.hole);
-    let mut run = Run::new(&s, Some(Mode::Fixed)).unwrap();
-    let mut plant = plants::build(PlantKind::Physics, &run).unwrap();
     let (mut axial, mut lateral, mut ticks) = (0.0, 0.0, 0);
     let mut observe = |_: &Tick, _: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
         let t_world_hole = sample.t_world_obj * hole;
@@ -123,8 +130,7 @@ fn chamfer_crossing(mu: f64) -> (f64, f64, usize) {
         ticks += 1;
         Ok(())
     };
-    let summary = run.execute(plant.as_mut(), &mut [&mut observe]);
-    assert!(summary.error.is_none(), "{:?}", summary.error);
+    run(&s, &mut observe);
     (axial, lateral, ticks)
 }
 

@@ -111,6 +111,18 @@ fn rotate_rows(rt: &Matrix3<f64>, m: &RelativeJacobian) -> RelativeJacobian {
 }
 
 impl DualArmCell {
+    /// `(T_world_obj, T_world_tool)` at `q`: the forward kinematics of [`Self::state`] without
+    /// the Jacobians.
+    pub fn frames(&self, q: &CellVector) -> (Isometry3<f64>, Isometry3<f64>) {
+        let (qa, qb) = split(q);
+        let arm_a = self.arm_a.forward(&qa);
+        let arm_b = self.arm_b.forward(&qb);
+        (
+            self.t_world_base_a * arm_a.t_base_tip * self.t_flange_obj,
+            self.t_world_base_b * arm_b.t_base_tip * self.t_flange_tool,
+        )
+    }
+
     /// Forward kinematics of both arms, the relative pose and J_R. Allocation-free.
     pub fn state(&self, q: &CellVector) -> DualArmState {
         let (qa, qb) = split(q);

@@ -25,10 +25,8 @@ impl KinematicPlant {
     }
 
     fn measure(&mut self, q: CellVector) {
-        let s = self.cell.state(&q);
+        (self.sample.t_world_obj, self.sample.t_world_tool) = self.cell.frames(&q);
         self.sample.q = q;
-        self.sample.t_world_obj = s.t_world_obj;
-        self.sample.t_world_tool = s.t_world_tool;
     }
 }
 
