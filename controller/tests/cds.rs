@@ -3,7 +3,9 @@
 mod common;
 
 use approx::assert_relative_eq;
-use cdsim_controller::cds::{NULL_DIM, Y_DIM, stiffness_jacobian, stiffness_update};
+use cdsim_controller::cds::{
+    NULL_DIM, Y_DIM, jacobian_rate, stiffness_jacobian, stiffness_update, stiffness_update_target,
+};
 use cdsim_controller::cms::CmsProfile;
 use cdsim_controller::stiffness::cartesian_stiffness;
 use cdsim_controller::stiffness::symvec::sym_vec;
@@ -103,4 +105,41 @@ fn stiffness_update_is_the_least_squares_step() {
     let (y, _) = stiffness_update(&j_y, &r, &active, 1e-14);
     assert!(y.fixed_rows::<NULL_DIM>(0).amax() == 0.0);
     assert!(y[NULL_DIM] != 0.0);
+}
+
+#[test]
+fn eq10_target_is_the_desired_rate_less_what_the_task_motion_does_plus_the_error_term() {
+    // With dK_cd/dt = 0 the right-hand side of Eq. 10 is −vec(dK_c/dt along the task motion)
+    // + K_ps e_s: check the first part against a finite difference of vec(K_c) along q̇_tasks.
+    let cell = cell();
+    let cms = CmsProfile::default();
+    let mut rng = Lcg(47);
+    let q = rng.cell();
+    let k_joint = cms.joint_stiffness(&[800.0, 600.0]);
+    let s = cell.state(&q);
+    let k_c = cartesian_stiffness(&s.j_rel, &k_joint, None).unwrap();
+    let twist = nalgebra::Vector6::new(0.01, -0.02, 0.03, 0.1, 0.0, -0.05);
+    let tasks = prioritized_velocity(&s, &Vector3::new(0.0, 0.01, 0.0), &twist, 1e-9);
+    let dj = cell.relative_jacobian_derivatives(&s);
+    let e_s = sym_vec(&(nalgebra::Matrix6::identity() * 5.0));
+    let k_ps = 2.0;
+    let rhs = stiffness_update_target(
+        &nalgebra::Matrix6::zeros(),
+        &k_c,
+        &s.j_rel,
+        &jacobian_rate(&dj, &tasks.qdot),
+        &k_joint,
+        &e_s,
+        k_ps,
+    );
+    let vec_kc = |q: &CellVector| {
+        sym_vec(&cartesian_stiffness(&cell.state(q).j_rel, &k_joint, None).unwrap())
+    };
+    let h = 1e-6;
+    let rate = (vec_kc(&(q + tasks.qdot * h)) - vec_kc(&(q - tasks.qdot * h))) / (2.0 * h);
+    assert_relative_eq!(
+        rhs,
+        -rate + e_s * k_ps,
+        epsilon = 1e-5 * rate.norm().max(1.0)
+    );
 }
