@@ -134,3 +134,40 @@ fn a_float_level_change_of_representation_stays_within_tolerance() {
     // It is a real perturbation, not the same numbers.
     assert!(rows.iter().any(|r| r.now.to_bits() != r.baseline.to_bits()));
 }
+
+/// An edit of a baseline file's JSON.
+type Edit = fn(&mut serde_json::Value);
+
+#[test]
+fn baselines_that_compare_nothing_or_pass_anything_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(cdsim_suite::assets().join("baselines/hole_z.json")).unwrap(),
+    )
+    .unwrap();
+    let edits: [(&str, Edit); 4] = [
+        ("no modes", |v| v["modes"] = serde_json::json!({})),
+        ("unknown mode", |v| {
+            let m = v["modes"]["cds_cms"].clone();
+            v["modes"] = serde_json::json!({ "cds": m });
+        }),
+        ("no metrics", |v| {
+            v["modes"]["cds_cms"]["metrics"] = serde_json::json!({})
+        }),
+        ("huge tolerance", |v| {
+            v["modes"]["cds_cms"]["metrics"]["peak_axial_force_n"]["abs"] = serde_json::json!(1e12)
+        }),
+    ];
+    for (what, edit) in edits {
+        let mut v = shipped.clone();
+        edit(&mut v);
+        let p = dir.path().join("b.json");
+        std::fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
+        let e = baseline::load(&p, "x.toml").unwrap_err();
+        assert!(e.to_string().contains("malformed baseline"), "{what}: {e}");
+    }
+    // The shipped one is fine.
+    let p = dir.path().join("ok.json");
+    std::fs::write(&p, serde_json::to_string(&shipped).unwrap()).unwrap();
+    assert!(baseline::load(&p, "x.toml").is_ok());
+}

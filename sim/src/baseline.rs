@@ -119,6 +119,43 @@ pub fn load(path: &Path, scenario: &str) -> Result<BaselineFile> {
             ),
         ));
     }
+    // A baseline that would compare nothing, or pass anything, is not a baseline.
+    if file.modes.is_empty() {
+        return Err(unusable(path, scenario, "malformed baseline (no modes)"));
+    }
+    for (mode, entry) in &file.modes {
+        if mode.parse::<Mode>().is_err() {
+            return Err(unusable(
+                path,
+                scenario,
+                &format!("malformed baseline (unknown mode `{mode}`)"),
+            ));
+        }
+        if entry.metrics.is_empty() {
+            return Err(unusable(
+                path,
+                scenario,
+                &format!("malformed baseline (`{mode}` has no metrics)"),
+            ));
+        }
+        for (name, m) in &entry.metrics {
+            let sane = m.abs.is_finite()
+                && m.abs >= 0.0
+                && m.rel.is_finite()
+                && (0.0..=1.0).contains(&m.rel)
+                && m.abs <= m.value.abs().max(1.0);
+            if !sane {
+                return Err(unusable(
+                    path,
+                    scenario,
+                    &format!(
+                        "malformed baseline (`{mode}` `{name}`: tolerance abs {} rel {} must be ≥ 0, rel ≤ 1 and abs ≤ max(|value|, 1))",
+                        m.abs, m.rel
+                    ),
+                ));
+            }
+        }
+    }
     if file.rapier_version != rapier3d::VERSION {
         return Err(unusable(
             path,

@@ -1,5 +1,6 @@
 //! The `cdsim` command line: parses the arguments and calls the library.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -146,10 +147,11 @@ fn dispatch(command: Command) -> Result<()> {
                 progress: !kinematic,
             };
             let s = job.execute(&loaded)?;
-            print!("{s}");
+            let mut text = s.to_string();
             if let Some(p) = &recording {
-                println!("  {:<28} {}", "recording", p.display());
+                text.push_str(&format!("  {:<28} {}\n", "recording", p.display()));
             }
+            emit(&text)?;
             if let Some(e) = &s.error {
                 anyhow::bail!("{}: {e}", scenario.display());
             }
@@ -162,9 +164,9 @@ fn dispatch(command: Command) -> Result<()> {
             let s = Scenario::load(&scenario)?;
             let r = cdsim::physics::probe::probe_stiffness(&s, at_time, &Default::default())?;
             if json {
-                println!("{}", serde_json::to_string_pretty(&r)?);
+                emit(&(serde_json::to_string_pretty(&r)? + "\n"))?;
             } else {
-                print!("{r}");
+                emit(&r.to_string())?;
             }
         }
         Command::Bless { scenarios, mode } => {
@@ -187,18 +189,39 @@ fn dispatch(command: Command) -> Result<()> {
             let s = Scenario::load(&scenario)?;
             let report = InspectReport::of(&s, &Overrides { q_a, q_b, k_joint })?;
             if json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
+                emit(&(serde_json::to_string_pretty(&report)? + "\n"))?;
             } else {
-                print!("{report}");
+                emit(&report.to_string())?;
             }
         }
     }
     Ok(())
 }
 
+/// Prints to stdout without panicking on a closed pipe or a full disk.
+fn emit(text: &str) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()
+}
+
+/// Whether the error is stdout's reader having gone away (`cdsim … | head`): not worth a word.
+fn closed_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        let io = c
+            .downcast_ref::<std::io::Error>()
+            .or(match c.downcast_ref::<cdsim::Error>() {
+                Some(cdsim::Error::Io { cause, .. }) => Some(cause),
+                _ => None,
+            });
+        io.is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 fn main() -> ExitCode {
     match dispatch(Cli::parse().command) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if closed_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

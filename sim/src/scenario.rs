@@ -63,6 +63,26 @@ impl Scenario {
         let chain =
             SerialChain::from_robot(&robot, &urdf, &spec.cell.base_link, &spec.cell.flange_link)
                 .map_err(urdf_error)?;
+        // The start posture against the URDF's joint limits (the one check that needs the URDF).
+        let (lower, upper) = chain.position_limits();
+        for (name, arm) in [("arm_a", &spec.arm_a), ("arm_b", &spec.arm_b)] {
+            for (i, q) in arm.q_init.iter().enumerate() {
+                if *q < lower[i] || *q > upper[i] {
+                    return Err(Error::Field {
+                        path: path.clone(),
+                        cause: cdsim_controller::Error::Invalid {
+                            field: format!("{name}.q_init"),
+                            message: format!(
+                                "joint {} at {q} rad is outside its URDF limits [{}, {}]",
+                                i + 1,
+                                lower[i],
+                                upper[i]
+                            ),
+                        },
+                    });
+                }
+            }
+        }
         Ok(Self {
             path,
             spec,

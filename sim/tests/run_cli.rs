@@ -262,3 +262,100 @@ fn start_pose_in_collision_is_rejected() {
         &["start pose is in collision"],
     );
 }
+
+#[test]
+fn output_paths_that_collide_or_cannot_be_written_are_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |_| {});
+    let before = std::fs::read_to_string(&p).unwrap();
+    let same = dir.path().join("x.json");
+    let same = same.to_str().unwrap();
+    let blocked = dir.path().join("file");
+    std::fs::write(&blocked, "").unwrap();
+    let under_a_file = blocked.join("s.json");
+    for (args, needles) in [
+        (
+            vec!["--summary", same, "--out", same],
+            vec!["--summary and --out are the same file"],
+        ),
+        (
+            vec!["--out", p.as_str()],
+            vec!["--out", "would overwrite the input"],
+        ),
+        (
+            vec!["--summary", p.as_str(), "--no-record"],
+            vec!["would overwrite the input"],
+        ),
+        (
+            vec!["--summary", under_a_file.to_str().unwrap(), "--no-record"],
+            vec!["cannot write the summary"],
+        ),
+    ] {
+        let mut all = vec!["run", p.as_str(), "--kinematic"];
+        all.extend(args);
+        let out = cdsim(&all);
+        fails_with(&out, &needles);
+        // Refused before the run: no summary table was printed.
+        assert!(String::from_utf8_lossy(&out.stdout).is_empty());
+    }
+    assert_eq!(
+        std::fs::read_to_string(&p).unwrap(),
+        before,
+        "the scenario was overwritten"
+    );
+    assert!(!Path::new(same).exists());
+}
+
+#[test]
+fn a_scenario_name_that_is_a_path_is_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        s.insert("name".into(), toml::Value::String("../x".into()));
+    });
+    fails_with(
+        &cdsim(&["inspect", &p]),
+        &["edited.toml", "name", "plain file name"],
+    );
+}
+
+#[test]
+fn a_start_posture_beyond_the_urdf_limits_is_named_by_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        let arm = s["arm_b"].as_table_mut().unwrap();
+        let mut q: Vec<f64> = arm["q_init"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        q[3] = 3.0; // joint 4 of the LWR stops at ±2.09 rad
+        arm.insert("q_init".into(), toml::Value::try_from(q).unwrap());
+    });
+    for cmd in ["inspect", "run"] {
+        fails_with(
+            &cdsim(&[cmd, &p]),
+            &["arm_b.q_init", "joint 4", "URDF limits"],
+        );
+    }
+}
+
+#[test]
+fn a_closed_stdout_ends_the_program_quietly() {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args([
+            "inspect",
+            assets().join("scenarios/hole_z.toml").to_str().unwrap(),
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader goes away before anything is printed
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

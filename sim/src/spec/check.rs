@@ -37,6 +37,16 @@ fn non_negative(field: &str, v: f64) -> Result<()> {
 impl ScenarioSpec {
     /// Checks every value of the scenario; the error names the table and field.
     pub fn check(&self) -> Result<()> {
+        // The name names output files (`out/<name>.rrd`): a plain file name only.
+        if self.name.is_empty() || self.name.starts_with('.') || self.name.contains(['/', '\\']) {
+            return Err(invalid(
+                "name",
+                format!(
+                    "`{}` must be a plain file name (no path separators, not starting with `.`)",
+                    self.name
+                ),
+            ));
+        }
         for (name, arm) in [("arm_a", &self.arm_a), ("arm_b", &self.arm_b)] {
             arm.check(name)?;
         }
