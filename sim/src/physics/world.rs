@@ -54,7 +54,6 @@ impl CellWorld {
         ip.contact_recycling = false;
         ip.contact_clustering = false;
         ip.normalized_prediction_distance = spec.prediction_distance as Real;
-        ip.normalized_allowed_linear_error = spec.allowed_penetration as Real;
         ip.contact_softness.natural_frequency = spec.contact_frequency_hz as Real;
         ip.contact_softness.damping_ratio = spec.contact_damping_ratio as Real;
         ip.static_contact_softness.natural_frequency = 2.0 * spec.contact_frequency_hz as Real;

@@ -163,7 +163,6 @@ impl PhysicsSpec {
         validate::finite("physics.damping_ratio", &[self.damping_ratio])?;
         for (field, v) in [
             ("physics.prediction_distance", self.prediction_distance),
-            ("physics.allowed_penetration", self.allowed_penetration),
             ("physics.contact_frequency_hz", self.contact_frequency_hz),
             ("physics.contact_damping_ratio", self.contact_damping_ratio),
             ("physics.max_joint_speed", self.max_joint_speed),

@@ -207,8 +207,6 @@ pub struct PhysicsSpec {
     pub friction: f64,
     /// Contact prediction distance, m (rapier's default 2 cm is far too coarse here).
     pub prediction_distance: f64,
-    /// Penetration the solver leaves uncorrected, m.
-    pub allowed_penetration: f64,
     /// Natural frequency of contact softness, Hz.
     pub contact_frequency_hz: f64,
     /// Damping ratio of contact softness.
@@ -228,7 +226,6 @@ impl Default for PhysicsSpec {
             damping_ratio: 0.7,
             friction: 0.4,
             prediction_distance: 0.002,
-            allowed_penetration: 5e-5,
             contact_frequency_hz: 240.0,
             contact_damping_ratio: 1.0,
             max_joint_speed: 20.0,
