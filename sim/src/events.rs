@@ -10,8 +10,7 @@ use crate::scenario::Scenario;
 use crate::scene::{TipState, hole_radius};
 use crate::trajectory::InsertionTrajectory;
 
-/// Share of the hole depth the tip must reach for the insertion to count as complete.
-pub const COMPLETE_DEPTH_SHARE: f64 = 0.95;
+pub use crate::spec::COMPLETE_DEPTH_SHARE;
 /// How far outside the hole radius the tip may be and still count as inside (m).
 pub const INSIDE_TOLERANCE_M: f64 = 1e-3;
 /// How far the peg's axis may be tilted from the hole's for a complete insertion (rad).

@@ -95,6 +95,7 @@ impl Run {
         let mut events = Vec::new();
         let mut q_measured = start.q;
         let plant_name = plant.name();
+        let force_bound_n = self.force_bound();
         let zero = Matrix6::zeros();
         let started = Instant::now();
         let mut error = None;
@@ -155,6 +156,7 @@ impl Run {
             plant: plant_name,
             rate_hz: cfg.rate_hz,
             k_des: self.k_desired,
+            force_bound_n,
         };
         Summary::build(
             &info,
@@ -164,6 +166,21 @@ impl Run {
             error,
             wall,
         )
+    }
+
+    /// The largest force the springs can plausibly press the peg with (N): the stiffest
+    /// translational direction K_c can reach (k_cms at its upper bound, the start posture) over the
+    /// whole stroke plus 10 mm, and 50 N for the dynamics. A loose bound: it flags the kN–MN
+    /// artefacts of a broken simulation, not a hard contact.
+    pub fn force_bound(&self) -> f64 {
+        let c = &self.controller;
+        let k_max = c.cms_profile().joint_stiffness(&[c.cms_profile().k_max; 2]);
+        let k_joint = k_max.zip_map(&c.k_joint(), f64::max);
+        let state = c.cell().state(c.q_ref());
+        let stiffest = cartesian_stiffness(&state.j_rel, &k_joint, None)
+            .map(|k| k.fixed_view::<3, 3>(0, 0).symmetric_eigenvalues().max())
+            .unwrap_or(f64::INFINITY);
+        stiffest * (self.trajectory.travel.abs() + 0.01) + 50.0
     }
 
     /// The stiffness state at the controller's reference configuration now.

@@ -55,6 +55,11 @@ pub struct Summary {
     /// The same two maxima over the hold phase only (nothing commanded to move).
     pub relative_pose_error_hold_m: f64,
     pub relative_pose_error_hold_rad: f64,
+    /// Largest error of the *measured* relative pose (the plant's T_obj_tool, e.g. the simulated
+    /// peg held back by contact) from the trajectory (m, rad); the two above are the controller's
+    /// reference configuration's.
+    pub measured_relative_pose_error_m: f64,
+    pub measured_relative_pose_error_rad: f64,
     /// Largest joint posture change from the start (rad).
     pub max_joint_excursion_rad: f64,
     pub joint_limit_active_fraction: f64,
@@ -209,9 +214,11 @@ impl fmt::Display for Summary {
             f,
             "relative pose error (max)",
             format!(
-                "{:.4} mm / {:.4} mrad",
+                "{:.4} mm / {:.4} mrad (reference), {:.4} mm / {:.4} mrad (measured)",
                 1e3 * self.relative_pose_error_m,
-                1e3 * self.relative_pose_error_rad
+                1e3 * self.relative_pose_error_rad,
+                1e3 * self.measured_relative_pose_error_m,
+                1e3 * self.measured_relative_pose_error_rad
             ),
         )?;
         row(
@@ -263,6 +270,9 @@ pub struct RunInfo {
     pub plant: &'static str,
     pub rate_hz: f64,
     pub k_des: Matrix6,
+    /// Largest force the arms' springs can plausibly press the peg with (N): beyond it a contact
+    /// force is physically implausible (see [`InsertionSummary::implausible`]).
+    pub force_bound_n: f64,
 }
 
 impl Summary {
@@ -297,10 +307,22 @@ impl Summary {
             relative_pose_error_rad: m.rel_rad,
             relative_pose_error_hold_m: m.rel_hold_m,
             relative_pose_error_hold_rad: m.rel_hold_rad,
+            measured_relative_pose_error_m: m.measured_m,
+            measured_relative_pose_error_rad: m.measured_rad,
             max_joint_excursion_rad: m.excursion,
             joint_limit_active_fraction: m.limit_active_fraction(),
             steps: m.steps,
-            warnings: m.warnings.clone(),
+            warnings: m
+                .warnings
+                .iter()
+                .cloned()
+                .chain(m.final_warnings())
+                .chain(
+                    physics
+                        .as_ref()
+                        .and_then(|p| p.implausible(info.force_bound_n)),
+                )
+                .collect(),
             error,
             time_series: m.series.clone(),
             physics,

@@ -359,3 +359,39 @@ fn a_closed_stdout_ends_the_program_quietly() {
     assert!(out.status.success(), "{:?}: {stderr}", out.status);
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn implausible_forces_and_a_stroke_that_cannot_complete_are_said() {
+    // ζ = 1e9: the damping, not the contact, produces MN "contact forces" — a warning, not a pass.
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "physics", "damping_ratio", toml::Value::Float(1e9));
+        set(s, "task", "duration", toml::Value::Float(8.0));
+    });
+    let summary = dir.path().join("s.json");
+    let out = cdsim(&[
+        "run",
+        &p,
+        "--no-record",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let warnings = v["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("physically implausible")),
+        "{warnings:?} ({})",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // A stroke ending short of 95 % of the hole depth is refused up front.
+    let p = scenario_with(dir.path(), |s| {
+        set(s, "task", "depth", toml::Value::Float(0.03));
+    });
+    fails_with(
+        &cdsim(&["run", &p, "--kinematic"]),
+        &["task.depth", "short of"],
+    );
+}

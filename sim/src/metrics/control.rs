@@ -22,6 +22,11 @@ pub struct TimeSeries {
 
 /// Relative-pose error beyond which the tracking is reported as lost (m).
 pub const TRACKING_WARNING_M: f64 = 1e-3;
+/// Measured relative-pose error (the plant's pose against the target) beyond which the summary
+/// warns that the plant does not follow the reference (m).
+pub const MEASURED_WARNING_M: f64 = 2e-3;
+/// Share of the ticks with a joint limit shaping the motion beyond which the summary warns.
+pub const LIMIT_WARNING_SHARE: f64 = 0.2;
 
 /// Accumulates the per-tick quantities of the controller.
 #[derive(Clone, Debug)]
@@ -37,6 +42,9 @@ pub struct ControlMetrics {
     pub rel_rad: f64,
     pub rel_hold_m: f64,
     pub rel_hold_rad: f64,
+    /// Largest measured relative-pose error (the plant's T_obj_tool against the target), m, rad.
+    pub measured_m: f64,
+    pub measured_rad: f64,
     pub excursion: f64,
     pub limit_ticks: u64,
     pub steps: u64,
@@ -70,6 +78,8 @@ impl ControlMetrics {
             rel_rad: 0.0,
             rel_hold_m: 0.0,
             rel_hold_rad: 0.0,
+            measured_m: 0.0,
+            measured_rad: 0.0,
             excursion: 0.0,
             limit_ticks: 0,
             steps: 0,
@@ -81,6 +91,19 @@ impl ControlMetrics {
             warned_tracking: false,
             warned_rank: false,
             warned_speed: false,
+        }
+    }
+
+    /// End-of-run warnings: joint-limit saturation.
+    pub fn final_warnings(&self) -> Vec<String> {
+        let share = self.limit_active_fraction();
+        if share > LIMIT_WARNING_SHARE {
+            vec![format!(
+                "a joint limit shaped the motion in {:.0} % of the ticks: the posture saturates",
+                100.0 * share
+            )]
+        } else {
+            Vec::new()
         }
     }
 
@@ -109,6 +132,16 @@ impl ControlMetrics {
             self.rel_hold_m = self.rel_hold_m.max(em);
             self.rel_hold_rad = self.rel_hold_rad.max(er);
         }
+        let measured = &d.measured_relative_error;
+        let mm = measured.fixed_rows::<3>(0).norm();
+        if mm > MEASURED_WARNING_M && self.measured_m <= MEASURED_WARNING_M {
+            self.warnings.push(format!(
+                "t = {t:.3} s: the measured tool pose is {:.2} mm from the target (the plant does not follow the reference)",
+                mm * 1e3
+            ));
+        }
+        self.measured_m = self.measured_m.max(mm);
+        self.measured_rad = self.measured_rad.max(measured.fixed_rows::<3>(3).norm());
         self.excursion = self.excursion.max((out.q_cmd - self.q0).amax());
         self.limit_ticks += u64::from(d.limit_active);
         if em > TRACKING_WARNING_M && !self.warned_tracking {

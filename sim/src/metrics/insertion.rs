@@ -51,6 +51,17 @@ pub struct InsertionSummary {
 }
 
 impl InsertionSummary {
+    /// A warning when the peak contact force exceeds what the arms' springs can press with
+    /// (`force_bound_n`): the simulation, not the contact, produced it.
+    pub fn implausible(&self, force_bound_n: f64) -> Option<String> {
+        (self.peak_contact_force_n > force_bound_n).then(|| {
+            format!(
+                "peak contact force {:.1} N is beyond the {:.1} N the arms' springs can press with: physically implausible (check the physics settings)",
+                self.peak_contact_force_n, force_bound_n
+            )
+        })
+    }
+
     /// The metrics a baseline pins, with their tolerances.
     pub fn regression_metrics(&self) -> Vec<RegressionMetric> {
         let (f_abs, f_rel) = FORCE;

@@ -58,7 +58,20 @@ impl ScenarioSpec {
         self.stiffness.matrix()?;
         self.task.check(self.controller.rate_hz)?;
         self.physics.check()?;
-        check_geometry(&self.peg, &self.hole)
+        check_geometry(&self.peg, &self.hole)?;
+        // A stroke that ends short of the completion depth can never succeed.
+        let needed = super::COMPLETE_DEPTH_SHARE * self.hole.depth;
+        if self.task.depth < needed {
+            return Err(invalid(
+                "task.depth",
+                format!(
+                    "= {} m ends short of the {needed} m ({} % of hole.depth) an insertion must reach to complete",
+                    self.task.depth,
+                    100.0 * super::COMPLETE_DEPTH_SHARE
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The initial joint stiffness of both arms (diagonal of K_J), unchecked.

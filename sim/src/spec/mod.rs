@@ -36,6 +36,10 @@
 
 pub mod check;
 
+/// Share of the hole depth the tip must reach for the insertion to count as complete (see
+/// [`crate::events`]); a `task.depth` short of it is refused.
+pub const COMPLETE_DEPTH_SHARE: f64 = 0.95;
+
 use std::path::PathBuf;
 
 use cdsim_controller::controller::ControllerConfig;
