@@ -152,6 +152,16 @@ const REJECTED: &[(&str, Edit, &[&str])] = &[
         &["peg.diameter", "NaN"],
     ),
     (
+        "a hole of 100 000 segments",
+        |s| set(s, "hole", "segments", toml::Value::Integer(100_000)),
+        &["hole.segments", "8..=512"],
+    ),
+    (
+        "a 1 GHz controller",
+        |s| set(s, "controller", "rate_hz", toml::Value::Float(1e9)),
+        &["controller.rate_hz"],
+    ),
+    (
         "zero substeps",
         |s| set(s, "physics", "substeps", toml::Value::Integer(0)),
         &["physics.substeps"],

@@ -109,6 +109,13 @@ impl ArmSpec {
 /// The controller's own checks, and its CMS profile for the scenario's start stiffness.
 fn check_controller(c: &ControllerConfig, k_joint0: &CellVector) -> Result<()> {
     c.check()?;
+    // The LWR's joint-impedance interface runs at 1 kHz (3 kHz at most): 20 kHz is generous.
+    if c.rate_hz > 20_000.0 {
+        return Err(invalid(
+            "controller.rate_hz",
+            format!("= {} Hz: must be ≤ 20000", c.rate_hz),
+        ));
+    }
     c.cms_profile(k_joint0).map(|_| ())
 }
 
@@ -237,10 +244,12 @@ fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
     positive("hole.block_width", hole.block_width)?;
     positive("hole.bottom", hole.bottom)?;
     positive("hole.density", hole.density)?;
-    if hole.segments < 8 {
+    // Each segment is up to three cuboids of the broad and narrow phase: 512 is a fine polygon
+    // (0.002 % radius error) and a bounded world.
+    if !(8..=512).contains(&hole.segments) {
         return Err(invalid(
             "hole.segments",
-            format!("= {}: must be ≥ 8", hole.segments),
+            format!("= {}: must be in 8..=512", hole.segments),
         ));
     }
     let radius = 0.5 * (peg.diameter + hole.clearance);
