@@ -50,6 +50,9 @@ pub enum Error {
     /// A contact-force regression baseline cannot be used; the message says how to re-bless.
     #[error("{path}: {message}")]
     Baseline { path: PathBuf, message: String },
+    /// The run was stopped by a signal (SIGINT, SIGTERM).
+    #[error("interrupted by {signal}")]
+    Interrupted { signal: &'static str },
     /// A command was asked for something the scenario cannot give (e.g. a probe time).
     #[error("{path}: {message}")]
     Request { path: PathBuf, message: String },

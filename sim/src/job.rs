@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use cdsim_controller::controller::Mode;
 
 use crate::error::{Error, Result};
+use crate::interrupt::Interrupt;
 use crate::observer::Observer;
 use crate::plants::{self, PlantKind};
 use crate::progress::Progress;
@@ -27,6 +28,8 @@ pub struct RunJob {
     pub recorder: RecorderOptions,
     /// Show a progress bar.
     pub progress: bool,
+    /// Stop at the next tick on SIGINT/SIGTERM (the handlers are installed for the process).
+    pub interruptible: bool,
 }
 
 impl RunJob {
@@ -113,7 +116,15 @@ impl RunJob {
         };
         let mut plant = plants::build(self.plant, &run)?;
         let mut progress = self.progress.then(|| Progress::new(run.steps));
+        let mut interrupt = if self.interruptible {
+            Some(Interrupt::install()?)
+        } else {
+            None
+        };
         let mut observers: Vec<&mut dyn Observer> = Vec::new();
+        if let Some(i) = interrupt.as_mut() {
+            observers.push(i);
+        }
         if let Some(p) = progress.as_mut() {
             observers.push(p);
         }

@@ -19,6 +19,7 @@ pub mod baseline;
 pub mod error;
 pub mod events;
 pub mod inspect;
+pub mod interrupt;
 pub mod job;
 pub mod kinematic;
 pub mod metrics;

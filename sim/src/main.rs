@@ -145,6 +145,7 @@ fn dispatch(command: Command) -> Result<()> {
                     ..Default::default()
                 },
                 progress: !kinematic,
+                interruptible: true,
             };
             let s = job.execute(&loaded)?;
             let mut text = s.to_string();
@@ -153,7 +154,13 @@ fn dispatch(command: Command) -> Result<()> {
             }
             emit(&text)?;
             if let Some(e) = &s.error {
-                anyhow::bail!("{}: {e}", scenario.display());
+                let message = format!("{}: {e}", scenario.display());
+                if s.interrupted {
+                    // 128 + the signal, as a shell reports a process it killed.
+                    let code = if e.contains("SIGTERM") { 143 } else { 130 };
+                    return Err(anyhow::Error::new(Interrupted(code, message)));
+                }
+                anyhow::bail!(message);
             }
         }
         Command::ProbeStiffness {
@@ -198,6 +205,18 @@ fn dispatch(command: Command) -> Result<()> {
     Ok(())
 }
 
+/// A run stopped by a signal: the exit code, and what to say.
+#[derive(Debug)]
+struct Interrupted(u8, String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.1)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
 /// Prints to stdout without panicking on a closed pipe or a full disk.
 fn emit(text: &str) -> std::io::Result<()> {
     let mut out = std::io::stdout().lock();
@@ -222,6 +241,10 @@ fn main() -> ExitCode {
     match dispatch(Cli::parse().command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if closed_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<Interrupted>().is_some() => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(e.downcast_ref::<Interrupted>().map_or(1, |i| i.0))
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

@@ -99,6 +99,7 @@ impl Run {
         let zero = Matrix6::zeros();
         let started = Instant::now();
         let mut error = None;
+        let mut interrupted = false;
         'ticks: for step in 0..self.steps {
             let t_control = step as f64 * dt;
             let input = ControlInput {
@@ -143,6 +144,7 @@ impl Run {
                 .chain(observers.iter_mut().map(|o| &mut **o))
             {
                 if let Err(e) = o.observe(&tick, &out, sample) {
+                    interrupted = matches!(e, Error::Interrupted { .. });
                     error = Some(format!("at t = {t:.4} s: {e}"));
                     break 'ticks;
                 }
@@ -158,14 +160,16 @@ impl Run {
             k_des: self.k_desired,
             force_bound_n,
         };
-        Summary::build(
+        let mut summary = Summary::build(
             &info,
             &control,
             insertion.map(|m| m.summary),
             &self.final_state(),
             error,
             wall,
-        )
+        );
+        summary.interrupted = interrupted;
+        summary
     }
 
     /// The largest force the springs can plausibly press the peg with (N): the stiffest

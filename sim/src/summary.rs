@@ -68,6 +68,8 @@ pub struct Summary {
     pub warnings: Vec<String>,
     /// Set when the run stopped early; the summary then covers the run up to that point.
     pub error: Option<String>,
+    /// The run was stopped by SIGINT or SIGTERM (then `error` says when).
+    pub interrupted: bool,
     pub time_series: TimeSeries,
     /// Insertion and contact metrics (physics plant only).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
@@ -324,6 +326,7 @@ impl Summary {
                 )
                 .collect(),
             error,
+            interrupted: false,
             time_series: m.series.clone(),
             physics,
             timing: Timing {

@@ -182,3 +182,72 @@ fn unwritable_recording_path_fails_before_the_simulation() {
     fails_with(&out, &["/proc/cdsim"]);
     assert!(!String::from_utf8_lossy(&out.stdout).contains("wall time"));
 }
+
+/// The text of every `events` entry of a recording.
+fn event_texts(chunks: &[Chunk]) -> Vec<String> {
+    let mut texts = Vec::new();
+    for c in chunks
+        .iter()
+        .filter(|c| c.entity_path().to_string() == "/events")
+    {
+        for t in c.iter_slices::<String>(rerun::TextLog::descriptor_text().component) {
+            texts.extend(t.iter().map(|s| s.to_string()));
+        }
+    }
+    texts
+}
+
+#[test]
+fn a_signal_stops_the_run_at_the_next_tick_and_loses_nothing() {
+    for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
+        let dir = tempfile::tempdir().unwrap();
+        let summary = dir.path().join("s.json");
+        let rrd = dir.path().join("s.rrd");
+        let scenario = assets().join("scenarios/hole_z.toml");
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_cdsim"))
+            .args([
+                "run",
+                scenario.to_str().unwrap(),
+                "--summary",
+                summary.to_str().unwrap(),
+                "--out",
+                rrd.to_str().unwrap(),
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Well into the 8 s run (it takes about 6 s here), before its end.
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let killed = std::process::Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{signal}: {stderr}");
+        assert!(stderr.contains("interrupted by SIG"), "{stderr}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+        assert_eq!(v["interrupted"], true, "{signal}");
+        let steps = v["steps"].as_u64().unwrap();
+        assert!(steps > 0 && steps < 8000, "{signal}: {steps} steps");
+        let chunks = chunks(&rrd);
+        let texts = event_texts(&chunks);
+        assert!(
+            texts.iter().any(|t| t.contains("interrupted by SIG")),
+            "{signal}: {texts:?}"
+        );
+        // The last e_K logged is the summary's final one: the metrics so far are all there.
+        let e_k = rows_f64(&chunks, "metrics/e_K", rerun::Scalars::descriptor_scalars());
+        let last = e_k.last().unwrap();
+        assert_eq!(last.0 as u64, steps, "{signal}");
+        // (serde_json's default float parsing can be one ulp off.)
+        let final_e_k = v["e_K_final"].as_f64().unwrap();
+        assert!(
+            (last.1[0] - final_e_k).abs() <= 1e-12 * final_e_k,
+            "{signal}"
+        );
+    }
+}
