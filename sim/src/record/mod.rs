@@ -74,6 +74,9 @@ type ArrowRow = ([f32; 3], [f32; 3]);
 
 /// Buffered rows are sent when the scalars reach this many.
 const FLUSH_ROWS: usize = 20_000;
+/// Simulated time between flushes to the file (s): what a SIGKILL, which cannot be caught,
+/// loses at most (plus what the sink has not written yet).
+pub const FLUSH_EVERY_S: f64 = 1.0;
 
 /// Writes one run's recording.
 pub struct Recorder {
@@ -82,6 +85,8 @@ pub struct Recorder {
     cell: DualArmCell,
     opts: RecorderOptions,
     every: u64,
+    /// Ticks between flushes to the file.
+    flush_every: u64,
     k_des: Matrix6,
     hole_axis: Vector3<f64>,
     scalars: Columns<f64>,
@@ -123,6 +128,7 @@ impl Recorder {
             cell: scenario.cell(),
             opts,
             every: (control_rate_hz / opts.rate_hz).round().max(1.0) as u64,
+            flush_every: (control_rate_hz * FLUSH_EVERY_S).round().max(1.0) as u64,
             k_des,
             hole_axis: scenario.t_obj_hole().rotation * scenario.hole_axis(),
             scalars: Columns::default(),
@@ -402,6 +408,12 @@ impl Observer for Recorder {
         }
         if self.scalars.rows() > FLUSH_ROWS {
             self.flush()?;
+        }
+        if (tick.step + 1).is_multiple_of(self.flush_every) {
+            self.flush()?;
+            self.rec
+                .flush_blocking()
+                .map_err(|e| Error::record(&self.path, e))?;
         }
         Ok(())
     }
