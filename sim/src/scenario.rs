@@ -60,6 +60,12 @@ impl Scenario {
                     message,
                 })
             })?;
+        check_urdf_bodies(&robot).map_err(|message| {
+            urdf_error(cdsim_controller::Error::Urdf {
+                path: urdf.clone(),
+                message,
+            })
+        })?;
         let chain =
             SerialChain::from_robot(&robot, &urdf, &spec.cell.base_link, &spec.cell.flange_link)
                 .map_err(urdf_error)?;
@@ -182,6 +188,63 @@ impl Scenario {
         })?;
         Ok(dual_arm::join(&qa0, &qb))
     }
+}
+
+/// What the physics needs of every link that the kinematics does not check: a finite,
+/// non-negative mass and inertia, and collision shapes of finite, positive size at finite origins
+/// (parry asserts on a negative radius, rapier turns a NaN mass into NaN motion).
+fn check_urdf_bodies(robot: &urdf_rs::Robot) -> Result<(), String> {
+    let mut names = std::collections::BTreeSet::new();
+    for link in &robot.links {
+        let name = &link.name;
+        if !names.insert(name.as_str()) {
+            return Err(format!("link `{name}` is defined twice"));
+        }
+        let i = &link.inertial;
+        let inertia = [
+            i.inertia.ixx,
+            i.inertia.ixy,
+            i.inertia.ixz,
+            i.inertia.iyy,
+            i.inertia.iyz,
+            i.inertia.izz,
+        ];
+        if !(i.mass.value.is_finite() && i.mass.value >= 0.0) {
+            return Err(format!(
+                "link `{name}`: mass {} must be finite and ≥ 0",
+                i.mass.value
+            ));
+        }
+        if inertia.iter().any(|v| !v.is_finite())
+            || [i.inertia.ixx, i.inertia.iyy, i.inertia.izz]
+                .iter()
+                .any(|v| *v < 0.0)
+        {
+            return Err(format!(
+                "link `{name}`: inertia {inertia:?} must be finite with diagonal ≥ 0"
+            ));
+        }
+        let finite_origin =
+            |o: &urdf_rs::Pose| o.xyz.0.iter().chain(o.rpy.0.iter()).all(|v| v.is_finite());
+        if !finite_origin(&i.origin) {
+            return Err(format!("link `{name}`: inertial origin is not finite"));
+        }
+        for (k, c) in link.collision.iter().enumerate() {
+            let sizes: Vec<f64> = match &c.geometry {
+                urdf_rs::Geometry::Box { size } => size.0.to_vec(),
+                urdf_rs::Geometry::Cylinder { radius, length }
+                | urdf_rs::Geometry::Capsule { radius, length } => vec![*radius, *length],
+                urdf_rs::Geometry::Sphere { radius } => vec![*radius],
+                urdf_rs::Geometry::Mesh { .. } => Vec::new(),
+            };
+            if sizes.iter().any(|v| !(v.is_finite() && *v > 0.0)) || !finite_origin(&c.origin) {
+                return Err(format!(
+                    "link `{name}`: collision {k}: sizes {sizes:?} must be finite and > 0, at a finite origin"
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Resolves a path given in a scenario relative to the scenario file.

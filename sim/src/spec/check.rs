@@ -190,6 +190,12 @@ impl PhysicsSpec {
         ] {
             positive(field, v)?;
         }
+        if self.prediction_distance > 0.1 {
+            return Err(invalid(
+                "physics.prediction_distance",
+                format!("= {} m: must be at most 0.1 m", self.prediction_distance),
+            ));
+        }
         if self.substeps == 0 || self.substeps > 100 {
             return Err(invalid(
                 "physics.substeps",
@@ -209,6 +215,20 @@ impl PhysicsSpec {
 /// The peg and the hole: finite, positive where a size, and a peg that fits a hole that fits its
 /// block.
 fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
+    // The cell is a metre across: larger parts are typos, and parry's EPA fails on them.
+    for (field, v) in [
+        ("peg.diameter", peg.diameter),
+        ("peg.length", peg.length),
+        ("hole.clearance", hole.clearance),
+        ("hole.depth", hole.depth),
+        ("hole.block_width", hole.block_width),
+        ("hole.bottom", hole.bottom),
+        ("hole.chamfer", hole.chamfer),
+    ] {
+        if v.abs() > 1.0 {
+            return Err(invalid(field, format!("= {v} m: must be at most 1 m")));
+        }
+    }
     positive("peg.diameter", peg.diameter)?;
     positive("peg.length", peg.length)?;
     positive("peg.density", peg.density)?;
