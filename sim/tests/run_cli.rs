@@ -42,27 +42,47 @@ fn set(spec: &mut toml::Table, table: &str, key: &str, v: toml::Value) {
         .insert(key.into(), v);
 }
 
+/// Runs `cdsim run <scenario> <args> --summary <dir>/<file>` and reads the summary back.
+fn run_with_summary(
+    dir: &Path,
+    scenario: &str,
+    args: &[&str],
+    file: &str,
+) -> (std::process::Output, serde_json::Value) {
+    let summary = dir.join(file);
+    let mut all = vec!["run", scenario];
+    all.extend_from_slice(args);
+    all.extend(["--summary", summary.to_str().unwrap()]);
+    let out = cdsim(&all);
+    let text = std::fs::read_to_string(&summary)
+        .unwrap_or_else(|e| panic!("no summary ({e}): {}", String::from_utf8_lossy(&out.stderr)));
+    (out, serde_json::from_str(&text).unwrap())
+}
+
+/// Whether one of the summary's warnings contains `needle`.
+fn warns(v: &serde_json::Value, needle: &str) -> bool {
+    v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains(needle))
+}
+
 #[test]
 fn kinematic_run_writes_a_summary_with_the_documented_keys() {
     let dir = tempfile::tempdir().unwrap();
     let p = scenario_with(dir.path(), |_| {});
-    let summary = dir.path().join("out/s.json");
-    let out = cdsim(&[
-        "run",
+    let (out, v) = run_with_summary(
+        dir.path(),
         &p,
-        "--kinematic",
-        "--mode",
-        "cms_only",
-        "--summary",
-        summary.to_str().unwrap(),
-    ]);
+        &["--kinematic", "--mode", "cms_only"],
+        "out/s.json",
+    );
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     for key in [
         "scenario",
         "mode",
@@ -202,28 +222,13 @@ fn trajectory_out_of_the_workspace_degrades_with_a_warning() {
         set(s, "task", "insertion_time", toml::Value::Float(2.0));
         set(s, "task", "depth", toml::Value::Float(3.0));
     });
-    let summary = dir.path().join("s.json");
-    let out = cdsim(&[
-        "run",
-        &p,
-        "--kinematic",
-        "--summary",
-        summary.to_str().unwrap(),
-    ]);
+    let (out, v) = run_with_summary(dir.path(), &p, &["--kinematic"], "s.json");
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
-    let warnings = v["warnings"].as_array().unwrap();
-    assert!(
-        warnings
-            .iter()
-            .any(|w| w.as_str().unwrap().contains("leave the workspace")),
-        "{warnings:?}"
-    );
+    assert!(warns(&v, "leave the workspace"), "{}", v["warnings"]);
     assert!(v["e_K_final"].as_f64().unwrap().is_finite());
     assert!(
         v["q_b_final"]
@@ -241,11 +246,8 @@ fn deliberately_unstable_damping_ends_with_a_divergence_error_and_a_valid_summar
         set(s, "physics", "damping_ratio", toml::Value::Float(-2.0));
         set(s, "task", "duration", toml::Value::Float(3.0));
     });
-    let summary = dir.path().join("s.json");
-    let out = cdsim(&["run", &p, "--summary", summary.to_str().unwrap()]);
+    let (out, v) = run_with_summary(dir.path(), &p, &[], "s.json");
     fails_with(&out, &["diverged", "t = "]);
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     assert!(v["error"].as_str().unwrap().contains("diverged"));
     assert!(v["steps"].as_u64().unwrap() < 3000);
 }
@@ -378,22 +380,11 @@ fn implausible_forces_and_a_stroke_that_cannot_complete_are_said() {
         set(s, "physics", "damping_ratio", toml::Value::Float(1e9));
         set(s, "task", "duration", toml::Value::Float(8.0));
     });
-    let summary = dir.path().join("s.json");
-    let out = cdsim(&[
-        "run",
-        &p,
-        "--no-record",
-        "--summary",
-        summary.to_str().unwrap(),
-    ]);
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
-    let warnings = v["warnings"].as_array().unwrap();
+    let (out, v) = run_with_summary(dir.path(), &p, &["--no-record"], "s.json");
     assert!(
-        warnings
-            .iter()
-            .any(|w| w.as_str().unwrap().contains("physically implausible")),
-        "{warnings:?} ({})",
+        warns(&v, "physically implausible"),
+        "{} ({})",
+        v["warnings"],
         String::from_utf8_lossy(&out.stderr)
     );
     // A stroke ending short of 95 % of the hole depth is refused up front.
