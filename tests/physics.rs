@@ -6,6 +6,7 @@ use cdsim::physics::world::CellWorld;
 use cdsim::physics::{self, PhysicsPlant};
 use cdsim::plant::{ContactReading, Sample};
 use cdsim::run::Run;
+use cdsim::spec::PegTip;
 use cdsim_controller::controller::{ControlOutput, Mode};
 use cdsim_controller::stiffness::cartesian_stiffness;
 use nalgebra::Vector3;
@@ -68,12 +69,12 @@ fn probed_stiffness_matches_eq3_within_5_percent() {
     }
 }
 
-#[test]
-fn peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
-    // Command the tip 3 mm below the bottom of the hole, aligned, with constant K_J: at rest the
-    // F/T force on the peg must be K_c Δx (Δx = simulated − commanded relative pose), pushing the
-    // peg out of the hole (+axis).
+/// Commands the tip 3 mm below the bottom of the hole, aligned, with constant K_J: at rest the
+/// F/T force on the peg must be K_c Δx (Δx = simulated − commanded relative pose, all six
+/// components: a flat end face also takes a moment), pushing the peg out of the hole (+axis).
+fn pressed_on_the_bottom(tip: PegTip) {
     let mut s = cdsim_suite::load("hole_z");
+    s.spec.peg.tip = tip;
     s.spec.task.depth = s.spec.hole.depth + 0.003;
     s.spec.task.misalignment_offset = [0.0; 2];
     s.spec.task.misalignment_tilt = [0.0; 2];
@@ -104,14 +105,25 @@ fn peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
     let summary = run.execute(&mut p, &mut [&mut last_200]);
     assert!(summary.error.is_none(), "{:?}", summary.error);
     let (measured, predicted) = (measured / n, predicted / n);
+    eprintln!("{tip:?} tip at rest: F/T {measured:?} N, K_c Δx {predicted:?} N");
     assert!(
         measured.z > 3.0,
         "the bottom pushes the peg out: {measured:?}"
     );
     assert!(
         (measured - predicted).norm() < 0.1 * predicted.norm() + 0.1,
-        "F/T {measured:?} vs K_c Δx {predicted:?}"
+        "{tip:?} tip: F/T {measured:?} vs K_c Δx {predicted:?}"
     );
+}
+
+#[test]
+fn round_peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
+    pressed_on_the_bottom(PegTip::Round);
+}
+
+#[test]
+fn flat_peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
+    pressed_on_the_bottom(PegTip::Flat);
 }
 
 #[test]

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use cdsim_controller::controller::Mode;
 use serde::{Deserialize, Serialize};
 
+use crate::cost::{DEFAULT_MAX_MINUTES, RunCost};
 use crate::error::{Error, Result};
 use crate::plants::{self, PlantKind};
 use crate::run::Run;
@@ -236,6 +237,7 @@ pub fn table(rows: &[CheckRow]) -> String {
 /// Runs `scenario` in the physics with `mode` (no recording) and returns its summary; a run that
 /// stopped early is an error.
 pub fn run_physics(scenario: &Scenario, mode: Mode) -> Result<Summary> {
+    RunCost::of(scenario, PlantKind::Physics).check(scenario, DEFAULT_MAX_MINUTES)?;
     let mut run = Run::new(scenario, Some(mode))?;
     let mut plant = plants::build(PlantKind::Physics, &run)?;
     let s = run.execute(plant.as_mut(), &mut []);

@@ -8,6 +8,8 @@ use cdsim_controller::{
 };
 use serde::Serialize;
 
+use crate::cost::RunCost;
+use crate::plants::PlantKind;
 use crate::error::{Error, Result};
 use crate::report::{homogeneous, rows};
 use crate::scenario::Scenario;
@@ -87,6 +89,8 @@ pub struct InspectReport {
     pub k_c: Vec<Vec<f64>>,
     /// Projected translational ellipses of K_c, keyed "xy", "xz", "yz".
     pub ellipses: std::collections::BTreeMap<&'static str, EllipseReport>,
+    /// What `cdsim run` of this scenario in the physics will cost ([`crate::cost`]).
+    pub physics_run_cost: RunCost,
 }
 
 /// Condition number σ_max/σ_min of a 6×14 Jacobian (∞ when rank-deficient).
@@ -157,6 +161,7 @@ impl InspectReport {
             k_joint: k_joint.iter().copied().collect(),
             k_c: rows(&k_c),
             ellipses: ellipses(&k_c),
+            physics_run_cost: RunCost::of(scenario, PlantKind::Physics),
         })
     }
 }
@@ -237,6 +242,12 @@ impl fmt::Display for InspectReport {
                 e.phi.to_degrees()
             )?;
         }
+        let c = &self.physics_run_cost;
+        writeln!(
+            f,
+            "physics run: {} ticks, {} physics steps, {} block colliders: about {:.0} s of compute",
+            c.ticks, c.physics_steps, c.block_pieces, c.estimate_s
+        )?;
         Ok(())
     }
 }

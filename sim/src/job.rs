@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use cdsim_controller::controller::Mode;
 
+use crate::cost::RunCost;
 use crate::error::{Error, Result};
 use crate::interrupt::Interrupt;
 use crate::observer::Observer;
@@ -30,6 +31,8 @@ pub struct RunJob {
     pub progress: bool,
     /// Stop at the next tick on SIGINT/SIGTERM (the handlers are installed for the process).
     pub interruptible: bool,
+    /// Refuse a run estimated above this many minutes of compute ([`crate::cost`]).
+    pub max_minutes: f64,
 }
 
 impl RunJob {
@@ -103,6 +106,7 @@ impl RunJob {
     /// `Summary::error`.
     pub fn execute(&self, scenario: &Scenario) -> Result<Summary> {
         self.check_outputs(scenario)?;
+        RunCost::of(scenario, self.plant).check(scenario, self.max_minutes)?;
         let mut run = Run::new(scenario, self.mode)?;
         let mut recorder = match &self.recording {
             None => None,

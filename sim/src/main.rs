@@ -52,6 +52,10 @@ enum Command {
         /// Record contacts and forces at every control tick.
         #[arg(long)]
         record_forces_every_step: bool,
+        /// Refuse a run estimated above this many minutes of compute (the estimate is printed
+        /// by `cdsim inspect`).
+        #[arg(long, default_value_t = cdsim::cost::DEFAULT_MAX_MINUTES)]
+        max_minutes: f64,
     },
     /// Measure the realised relative stiffness in the physics and compare it with Eq. 3.
     ProbeStiffness {
@@ -122,9 +126,13 @@ fn dispatch(command: Command) -> Result<()> {
             no_record,
             record_rate,
             record_forces_every_step,
+            max_minutes,
         } => {
             if !(record_rate > 0.0 && record_rate.is_finite()) {
                 anyhow::bail!("--record-rate must be > 0, got {record_rate}");
+            }
+            if !(max_minutes > 0.0) {
+                anyhow::bail!("--max-minutes must be > 0, got {max_minutes}");
             }
             let loaded = Scenario::load(&scenario)?;
             let recording = (!no_record).then(|| {
@@ -146,6 +154,7 @@ fn dispatch(command: Command) -> Result<()> {
                 },
                 progress: !kinematic,
                 interruptible: true,
+                max_minutes,
             };
             let s = job.execute(&loaded)?;
             let mut text = s.to_string();

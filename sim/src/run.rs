@@ -154,6 +154,7 @@ impl Run {
         let wall = started.elapsed().as_secs_f64();
         let info = RunInfo {
             scenario: self.scenario.spec.name.clone(),
+            description: self.scenario.spec.description.clone(),
             mode: cfg.mode,
             plant: plant_name,
             rate_hz: cfg.rate_hz,

@@ -25,6 +25,8 @@ pub struct Timing {
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
     pub scenario: String,
+    /// The scenario's free-text description.
+    pub description: String,
     pub mode: Mode,
     /// `kinematic` (exact integration of the commands) or `physics`.
     pub plant: &'static str,
@@ -268,6 +270,7 @@ pub struct FinalState {
 #[derive(Clone, Debug)]
 pub struct RunInfo {
     pub scenario: String,
+    pub description: String,
     pub mode: Mode,
     pub plant: &'static str,
     pub rate_hz: f64,
@@ -290,6 +293,7 @@ impl Summary {
         let duration_s = m.steps as f64 / info.rate_hz;
         Summary {
             scenario: info.scenario.clone(),
+            description: info.description.clone(),
             mode: info.mode,
             plant: info.plant,
             duration_s,

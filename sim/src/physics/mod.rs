@@ -9,6 +9,7 @@
 
 pub mod arm;
 pub mod probe;
+pub mod rig;
 pub mod sensor;
 pub mod shapes;
 pub mod units;

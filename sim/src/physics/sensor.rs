@@ -30,7 +30,12 @@ pub fn read(
         let pose1 = units.pose_si(c1.position());
         for m in pair.solver_manifolds() {
             let n = Vector3::new(m.data.normal.x, m.data.normal.y, m.data.normal.z).cast::<f64>();
-            for p in &m.points {
+            // Only the points the solver used this step: the manifold may hold others whose
+            // impulses are stale (carried over by contact matching from an earlier step).
+            for sc in &m.data.solver_contacts {
+                let Some(p) = m.points.get(sc.contact_indices()[0] as usize) else {
+                    continue;
+                };
                 let lambda = p.data.impulse as f64;
                 let t = p.data.warmstart_tangent_world;
                 let t = Vector3::new(t.x, t.y, t.z).cast::<f64>();

@@ -283,6 +283,54 @@ impl CellWorld {
         }
     }
 
+    /// A text fingerprint of the model rapier integrates: the integration parameters, every
+    /// body's mass properties and pose, every collider's shape (type, bounds, unit-density mass
+    /// properties), pose, friction and skin, and every joint's spring and damping. Two scenarios
+    /// whose fingerprints agree simulate identically; the tests use it to show that a scenario
+    /// field reaches the physics.
+    pub fn describe(&self) -> String {
+        use std::fmt::Write as _;
+        let w = &self.world;
+        let mut out = format!("{:?}\n", w.integration_parameters);
+        let _ = writeln!(out, "gravity {:?}", w.gravity);
+        for (h, b) in w.bodies.iter() {
+            let _ = writeln!(
+                out,
+                "body {h:?}: mass {:?} inertia {:?} pose {:?} gravity scale {}",
+                b.mass(),
+                b.mass_properties().local_mprops,
+                b.position(),
+                b.gravity_scale()
+            );
+        }
+        for (h, c) in w.colliders.iter() {
+            let shape = c.shape();
+            let _ = writeln!(
+                out,
+                "collider {h:?}: {:?} {:?} {:?} pose {:?} friction {} skin {} mass {:?}",
+                shape.shape_type(),
+                shape.compute_local_aabb(),
+                shape.mass_properties(1.0),
+                c.position(),
+                c.friction(),
+                c.contact_skin(),
+                c.mass()
+            );
+        }
+        for (a, arm) in self.arms.iter().enumerate() {
+            let mb = self.multibody(a);
+            for (i, l) in arm.links.iter().enumerate() {
+                let _ = writeln!(
+                    out,
+                    "joint {i}: {:?} damping {}",
+                    mb.link(*l).map(|l| &l.joint.data),
+                    mb.damping()[arm.dofs[i]]
+                );
+            }
+        }
+        out
+    }
+
     /// Pose of an arm's flange in the world.
     pub fn flange_pose(&self, arm: usize) -> Isometry3<f64> {
         self.units

@@ -21,6 +21,18 @@ pub fn log_static(rec: &RecordingStream, file: &Path, scenario: &Scenario) -> Re
     let err = |e: rerun::RecordingStreamError| Error::record(file, e);
     rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
         .map_err(err)?;
+    // What the run is, for whoever opens the file: the scenario's name, description and file.
+    rec.log_static(
+        "scenario",
+        &rerun::TextDocument::new(format!(
+            "# {}\n\n{}\n\nscenario file: `{}`\n",
+            scenario.spec.name,
+            scenario.spec.description,
+            scenario.path.display()
+        ))
+        .with_media_type(rerun::MediaType::markdown()),
+    )
+    .map_err(err)?;
     for arm in ARM {
         for link in &scenario.robot.links {
             for (i, c) in link.collision.iter().enumerate() {

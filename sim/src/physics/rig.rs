@@ -1,0 +1,129 @@
+//! A contact rig: the scenario's peg as a free rigid body in its block's hole, driven by a wrench
+//! applied at the tip, with the same shapes, units, friction and contact settings as the cell.
+//! It isolates the contact mechanics from the arms, so they can be checked against quasi-static
+//! theory where the applied forces must be known exactly (Whitney's two-point contact).
+//!
+//! Frames: Σ_hole is the rig's world frame — the hole opens towards +z at its origin (the mouth)
+//! and runs along −z; the block is fixed. Σ_T is the peg's tip frame as in the cell: origin at the
+//! centre of the tip face, z_T pointing out of the tip (into the hole), the peg along −z_T.
+
+use nalgebra::{Isometry3, Vector3};
+use rapier3d::prelude::{
+    ColliderHandle, PhysicsWorld, Real, RigidBodyBuilder, RigidBodyHandle,
+};
+
+use super::sensor;
+use super::shapes::{hole_colliders, peg_collider};
+use super::units::Units;
+use crate::plant::{ContactPoint, Wrench};
+use crate::scenario::Scenario;
+
+/// The rig: a fixed block and a free peg.
+pub struct ContactRig {
+    world: PhysicsWorld,
+    units: Units,
+    body: RigidBodyHandle,
+    peg: ColliderHandle,
+    points: Vec<ContactPoint>,
+}
+
+impl ContactRig {
+    /// The block of `scenario` at Σ_hole (hole along z, whatever the scenario's axis) and its peg
+    /// at rest with its tip frame at `t_hole_tip`; no gravity (the cell compensates it).
+    pub fn new(scenario: &Scenario, t_hole_tip: &Isometry3<f64>) -> Self {
+        let s = &scenario.spec;
+        let units = Units {
+            per_metre: s.physics.length_unit,
+        };
+        let mut world = PhysicsWorld::new();
+        world.gravity = units.gravity(0.0);
+        let ip = &mut world.integration_parameters;
+        ip.length_unit = s.physics.length_unit as Real;
+        ip.num_solver_iterations = 1;
+        ip.contact_recycling = false;
+        ip.contact_clustering = false;
+        ip.normalized_prediction_distance = s.physics.prediction_distance as Real;
+        ip.contact_softness.natural_frequency = s.physics.contact_frequency_hz as Real;
+        ip.contact_softness.damping_ratio = s.physics.contact_damping_ratio as Real;
+        ip.static_contact_softness.natural_frequency = 2.0 * s.physics.contact_frequency_hz as Real;
+        ip.static_contact_softness.damping_ratio = s.physics.contact_damping_ratio as Real;
+        let block = world
+            .bodies
+            .insert(RigidBodyBuilder::fixed());
+        for c in hole_colliders(
+            &units,
+            &Isometry3::identity(),
+            &s.peg,
+            &s.hole,
+            2,
+            &s.physics,
+        ) {
+            world
+                .colliders
+                .insert_with_parent(c, block, &mut world.bodies);
+        }
+        let body = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(units.pose(t_hole_tip))
+                .can_sleep(false),
+        );
+        let peg = world.colliders.insert_with_parent(
+            peg_collider(&units, &Isometry3::identity(), &s.peg, &s.physics),
+            body,
+            &mut world.bodies,
+        );
+        Self {
+            world,
+            units,
+            body,
+            peg,
+            points: Vec::new(),
+        }
+    }
+
+    /// Advances by `h` with `force` and `moment` (N, N·m, in Σ_hole) applied at the tip (the origin
+    /// of Σ_T); returns the wrench the hole puts on the peg (about the tip, in Σ_hole).
+    pub fn step(&mut self, h: f64, force: &Vector3<f64>, moment: &Vector3<f64>) -> Wrench {
+        let tip = self.tip_pose();
+        let rb = &mut self.world.bodies[self.body];
+        rb.reset_forces(true);
+        rb.add_force_at_point(
+            self.units.force(force),
+            self.units.point(&tip.translation.vector),
+            true,
+        );
+        rb.add_torque(self.units.torque(moment), true);
+        self.world.integration_parameters.dt = h as Real;
+        self.world.step();
+        let tip = self.tip_pose();
+        let w = sensor::read(
+            &self.world,
+            &self.units,
+            self.peg,
+            &Isometry3::translation(tip.translation.x, tip.translation.y, tip.translation.z),
+            h,
+            &mut self.points,
+        );
+        Wrench {
+            force: w.force_world,
+            torque: w.torque,
+            force_world: w.force_world,
+        }
+    }
+
+    /// `T_hole_tip` now.
+    pub fn tip_pose(&self) -> Isometry3<f64> {
+        self.units
+            .pose_si(self.world.bodies[self.body].position())
+    }
+
+    /// Linear velocity of the peg's centre of mass in Σ_hole, m/s.
+    pub fn velocity(&self) -> Vector3<f64> {
+        self.units.point_si(self.world.bodies[self.body].linvel())
+    }
+
+    /// The contacts of the last step (Σ_hole).
+    pub fn contacts(&self) -> &[ContactPoint] {
+        &self.points
+    }
+}
