@@ -54,9 +54,10 @@ const CHANGES: &[Change] = &[
     change("name", "\"renamed\"", Kinematic),
     change("description", "\"another text\"", Kinematic),
     change("cell.urdf", HEAVIER_URDF, World),
-    // No other base link gives a 7-joint chain: the effect is that the scenario is refused.
+    // No other base or flange link gives a 7-joint chain with another pose (the flange sits on
+    // link 7 without offset): the effect is that the scenario is refused.
     change("cell.base_link", "\"lwr_link_1\"", Report),
-    change("cell.flange_link", "\"lwr_link_7\"", Report),
+    change("cell.flange_link", "\"lwr_link_6\"", Report),
     change("arm_a.base.xyz", "[0.0, 0.01, 0.0]", Report),
     change("arm_a.base.rpy", "[0.0, 0.0, 0.01]", Report),
     change(

@@ -203,3 +203,41 @@ fn two_point_contact_jams_beyond_whitneys_line_and_slides_below_it() {
         }
     }
 }
+
+#[test]
+#[ignore]
+fn debug_trace() {
+    let s = scenario(0.4, 0.0004);
+    let l = 0.012;
+    let iters: usize = std::env::var("ITERS").map(|v| v.parse().unwrap()).unwrap_or(1);
+    let h: f64 = std::env::var("HSTEP").map(|v| v.parse().unwrap()).unwrap_or(H);
+    for m in [0.078, 0.2] {
+        let load = Load { f_x: 0.0, f_z: 10.0, m };
+        let mut rig = ContactRig::new(&s, &two_point_pose(&s, l, 1e-5));
+        rig.world_mut().integration_parameters.num_solver_iterations = iters;
+        for i in 0..(0.12 / h) as usize {
+            let w = rig.step(h, &load.force(), &load.moment());
+            if i % ((0.01/h) as usize) == 0 {
+                let t = rig.tip_pose();
+                let axis = t.rotation * Vector3::z();
+                eprintln!(
+                    "M {m} t {:.4} tip [{:.3} {:.3}] mm tilt {:.4} contacts {} F [{:.2} {:.2} {:.2}] geo {:?}",
+                    i as f64 * h,
+                    1e3 * t.translation.x,
+                    1e3 * t.translation.z,
+                    axis.x.atan2(-axis.z),
+                    rig.contacts().len(),
+                    w.force.x, w.force.y, w.force.z,
+                    contact_geometry(&rig)
+                );
+            }
+        }
+        let o = rig.tip_pose();
+        eprintln!("tip pose {o}");
+        for p in rig.contacts() {
+            if p.force.norm() > 0.05 {
+                eprintln!("  point {:.2?} mm normal {:.3?} force {:.2?}", (p.point*1e3).as_slice(), p.normal.as_slice(), p.force.as_slice());
+            }
+        }
+    }
+}

@@ -30,13 +30,14 @@ pub struct Calibration {
 }
 
 impl Calibration {
-    /// Measured with `cdsim run --no-record` on 2 cores of the CI machine class (release build):
-    /// hole_z (32 segments, chamfer: 65 pieces, 4 substeps, 1 kHz) and the same with 8 and 128
-    /// segments, and `--kinematic` for the controller alone (see the issue note of issue 11).
+    /// Measured with `cdsim run --no-record` on the CI machine class (release build, one run
+    /// at a time): hole_z (4 substeps at 1 kHz, 8 s) with 8, 32 and 128 hole segments (25, 97 and
+    /// 385 block colliders: 3.24, 5.97 and 24.4 s), a least-squares line through the three, and
+    /// `--kinematic` for the tick alone (0.30 s). The line is within 25 % of each point.
     pub const MEASURED: Calibration = Calibration {
-        per_tick_s: 30e-6,
-        per_step_s: 40e-6,
-        per_step_piece_s: 1.9e-6,
+        per_tick_s: 37e-6,
+        per_step_s: 23e-6,
+        per_step_piece_s: 1.88e-6,
     };
 }
 

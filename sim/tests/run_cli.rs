@@ -396,3 +396,40 @@ fn implausible_forces_and_a_stroke_that_cannot_complete_are_said() {
         &["task.depth", "short of"],
     );
 }
+
+#[test]
+fn a_run_estimated_past_the_limit_is_refused_before_it_starts_unless_the_flag_raises_it() {
+    let dir = tempfile::tempdir().unwrap();
+    // 10⁵ s at 1 kHz: 10⁸ ticks, about a day of compute in the physics.
+    let path = scenario_with(dir.path(), |s| {
+        set(s, "task", "duration", toml::Value::Float(1e5))
+    });
+    let out = cdsim(&["run", &path, "--no-record"]);
+    fails_with(
+        &out,
+        &[
+            "above the limit of 30 min",
+            "task.duration",
+            "controller.rate_hz",
+            "--max-minutes",
+        ],
+    );
+    // The estimate is what `inspect` prints.
+    let inspect = cdsim(&["inspect", &path, "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&inspect.stdout).unwrap();
+    let estimate = report["physics_run_cost"]["estimate_s"].as_f64().unwrap();
+    assert!(estimate > 1800.0, "{estimate}");
+    // Refused as well when the limit is raised but not enough, and the flag is checked.
+    fails_with(
+        &cdsim(&["run", &path, "--no-record", "--max-minutes", "60"]),
+        &["above the limit of 60 min"],
+    );
+    fails_with(
+        &cdsim(&["run", &path, "--no-record", "--max-minutes", "nan"]),
+        &["--max-minutes must be > 0"],
+    );
+    // A short run under a small limit is not refused.
+    let short = scenario_with(dir.path(), |_| {});
+    let out = cdsim(&["run", &short, "--kinematic", "--no-record", "--max-minutes", "0.1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}

@@ -122,6 +122,11 @@ impl ContactRig {
         self.units.point_si(self.world.bodies[self.body].linvel())
     }
 
+    /// The rapier world (its integration parameters, for convergence studies).
+    pub fn world_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.world
+    }
+
     /// The contacts of the last step (Σ_hole).
     pub fn contacts(&self) -> &[ContactPoint] {
         &self.points
