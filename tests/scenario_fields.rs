@@ -114,7 +114,11 @@ const CHANGES: &[Change] = &[
         Kinematic,
     ),
     change("controller.k_cms_bounds", "[390.0, 410.0]", Kinematic),
-    change("stiffness.translational", "[300.0, 1000.0, 300.0]", Kinematic),
+    change(
+        "stiffness.translational",
+        "[300.0, 1000.0, 300.0]",
+        Kinematic,
+    ),
     change("stiffness.rotational", "[20.0, 30.0, 30.0]", Kinematic),
     // Replaces the diagonal form (see `set`).
     change(
@@ -144,7 +148,7 @@ const CHANGES: &[Change] = &[
     change("peg.diameter", "0.019", World),
     change("peg.length", "0.07", World),
     change("peg.density", "2700.0", World),
-    change("peg.tip", "\"flat\"", World),
+    change("peg.tip", "\"round\"", World),
     Change {
         field: "peg.edge_radius",
         value: "0.001",
@@ -185,7 +189,8 @@ fn leaves(v: &Value, prefix: &str, out: &mut BTreeSet<String>) {
 
 /// Sets `path` = `value` (TOML) in a scenario document.
 fn set(doc: &mut toml::Table, path: &str, value: &str) {
-    let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}")).unwrap()["v"].clone();
+    let value: toml::Value =
+        toml::from_str::<toml::Table>(&format!("v = {value}")).unwrap()["v"].clone();
     let (tables, key) = match path.rsplit_once('.') {
         Some((t, k)) => (t.split('.').collect::<Vec<_>>(), k),
         None => (vec![], path),
@@ -209,7 +214,11 @@ fn scenario(dir: &Path, tag: &str, settings: &[(&str, &str)]) -> cdsim::Result<S
     let text = std::fs::read_to_string(root().join("assets/scenarios/hole_z.toml")).unwrap();
     let mut doc: toml::Table = toml::from_str(&text).unwrap();
     let urdf = root().join("assets/urdf/kuka_lwr4.urdf");
-    set(&mut doc, "cell.urdf", &format!("{:?}", urdf.display().to_string()));
+    set(
+        &mut doc,
+        "cell.urdf",
+        &format!("{:?}", urdf.display().to_string()),
+    );
     for (path, value) in settings {
         if *value == HEAVIER_URDF {
             let heavier = dir.join("heavier.urdf");
@@ -220,7 +229,11 @@ fn scenario(dir: &Path, tag: &str, settings: &[(&str, &str)]) -> cdsim::Result<S
             let m: f64 = text[mass..end].parse().unwrap();
             let changed = format!("{}{}{}", &text[..mass], 2.0 * m, &text[end..]);
             std::fs::write(&heavier, changed).unwrap();
-            set(&mut doc, path, &format!("{:?}", heavier.display().to_string()));
+            set(
+                &mut doc,
+                path,
+                &format!("{:?}", heavier.display().to_string()),
+            );
         } else {
             set(&mut doc, path, value);
         }
@@ -248,7 +261,9 @@ fn observe(probe: Probe, s: cdsim::Result<Scenario>) -> String {
         }
     };
     let outcome: cdsim::Result<String> = (|| match probe {
-        Report => Ok(serde_json::to_string(&InspectReport::of(&s, &Overrides::default())?).unwrap()),
+        Report => {
+            Ok(serde_json::to_string(&InspectReport::of(&s, &Overrides::default())?).unwrap())
+        }
         Kinematic | Physics => {
             let mut s = s;
             let kind = if matches!(probe, Physics) {
@@ -292,7 +307,10 @@ fn every_scenario_field_has_an_effect() {
     let dir = tempfile::tempdir().unwrap();
     let mut none = Vec::new();
     for (i, c) in CHANGES.iter().enumerate() {
-        let base = observe(c.probe, scenario(dir.path(), &format!("base{i}"), c.context));
+        let base = observe(
+            c.probe,
+            scenario(dir.path(), &format!("base{i}"), c.context),
+        );
         assert!(
             !base.starts_with("error"),
             "{}: the unchanged scenario fails: {base}",
@@ -300,7 +318,10 @@ fn every_scenario_field_has_an_effect() {
         );
         let mut settings = c.context.to_vec();
         settings.push((c.field, c.value));
-        let changed = observe(c.probe, scenario(dir.path(), &format!("changed{i}"), &settings));
+        let changed = observe(
+            c.probe,
+            scenario(dir.path(), &format!("changed{i}"), &settings),
+        );
         if changed == base {
             none.push(format!("{} = {} ({:?})", c.field, c.value, c.probe));
         }

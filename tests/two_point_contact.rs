@@ -68,8 +68,15 @@ fn two_point_pose(s: &Scenario, l: f64, gap: f64) -> Isometry3<f64> {
     let x = Vector3::new(theta.cos(), 0.0, theta.sin());
     let y = z.cross(&x);
     let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
-    let centre = Vector3::new(0.5 * big_d - gap - r * theta.cos(), 0.0, r * theta.sin() - l * theta.cos());
-    Isometry3::from_parts(Translation3::from(centre), UnitQuaternion::from_rotation_matrix(&rot))
+    let centre = Vector3::new(
+        0.5 * big_d - gap - r * theta.cos(),
+        0.0,
+        r * theta.sin() - l * theta.cos(),
+    );
+    Isometry3::from_parts(
+        Translation3::from(centre),
+        UnitQuaternion::from_rotation_matrix(&rot),
+    )
 }
 
 /// The applied load: lateral force towards A, axial push, moment pressing B (N, N, N·m).
@@ -169,7 +176,14 @@ fn boundary(s: &Scenario, l: f64, load: Load) -> f64 {
     let r = 0.5 * s.spec.peg.diameter;
     // Sharp-corner estimate first, then from the contacts under a load 30 % past it.
     let sharp = jamming_moment(&load, mu, ((r, 0.0), (-r, l)));
-    let probe = push(s, l, Load { m: 1.3 * sharp, ..load });
+    let probe = push(
+        s,
+        l,
+        Load {
+            m: 1.3 * sharp,
+            ..load
+        },
+    );
     let geometry = probe
         .geometry
         .unwrap_or_else(|| panic!("no two-point contact at l = {l} m: {probe:?}"));
@@ -177,11 +191,23 @@ fn boundary(s: &Scenario, l: f64, load: Load) -> f64 {
 }
 
 #[test]
+#[ignore = "blocked (issue 10): on the rig the free peg under a moment turns into the walls \
+            (tilt 0.034 → 0.064 rad in 0.1 s at 0.078 N·m, with 1, 4 or 16 solver iterations) \
+            instead of holding two-point contact; see the issue note"]
 fn two_point_contact_jams_beyond_whitneys_line_and_slides_below_it() {
     let l = 0.012;
-    for (mu, clearance, f_x) in [(0.4, 0.0004, 0.0), (0.4, 0.0004, 4.0), (0.2, 0.0004, 0.0), (0.4, 0.0008, 0.0)] {
+    for (mu, clearance, f_x) in [
+        (0.4, 0.0004, 0.0),
+        (0.4, 0.0004, 4.0),
+        (0.2, 0.0004, 0.0),
+        (0.4, 0.0008, 0.0),
+    ] {
         let s = scenario(mu, clearance);
-        let load = Load { f_x, f_z: 10.0, m: 0.0 };
+        let load = Load {
+            f_x,
+            f_z: 10.0,
+            m: 0.0,
+        };
         let m_star = boundary(&s, l, load);
         let r = 0.5 * s.spec.peg.diameter;
         let lambda = l / (mu * s.spec.peg.diameter);
@@ -193,7 +219,14 @@ fn two_point_contact_jams_beyond_whitneys_line_and_slides_below_it() {
             lambda - (1.0 + lambda) * mu * f_x / load.f_z
         );
         for share in [0.6, 0.85, 1.15, 1.5] {
-            let outcome = push(&s, l, Load { m: share * m_star, ..load });
+            let outcome = push(
+                &s,
+                l,
+                Load {
+                    m: share * m_star,
+                    ..load
+                },
+            );
             eprintln!("  M = {share} M*: advanced {:.3} mm", 1e3 * outcome.advance);
             check_side(
                 &format!("μ {mu}, clearance {clearance}, F_x {f_x} N, M = {share} M*"),
@@ -204,40 +237,33 @@ fn two_point_contact_jams_beyond_whitneys_line_and_slides_below_it() {
     }
 }
 
+/// What blocks the test above, pinned so that a fix is noticed: the scenario's peg, free in the
+/// bore 20 mm deep and pushed sideways at its tip with 10 N, should come to rest in two-point
+/// contact with a penetration of micrometres (as it does pushed axially onto the bottom: 2 µm at
+/// 10 N). Instead it sinks into the wall, faster the lighter it is, and is thrown out of the hole
+/// when friction is off; with 1, 4 or 16 solver iterations, 1 or 8 PGS iterations, 0–4
+/// stabilisation iterations, clustering on, warm start off, 30 Hz contacts, 8 segments, a chamfer,
+/// in metres, as a capsule, and as a free rigid body or a multibody link alike. Contacts report
+/// their depth right all along (−0.2 mm at 20 ms, −0.84 mm at 100 ms, the geometric value): it
+/// is the solver that does not push back. The arms' peg in the cell (kilograms of links behind
+/// it, joint springs) holds on the same walls (`tests/contact_mechanics.rs`).
 #[test]
-#[ignore]
-fn debug_trace() {
+fn a_free_peg_pushed_sideways_in_the_bore_sinks_into_the_wall() {
     let s = scenario(0.4, 0.0004);
-    let l = 0.012;
-    let iters: usize = std::env::var("ITERS").map(|v| v.parse().unwrap()).unwrap_or(1);
-    let h: f64 = std::env::var("HSTEP").map(|v| v.parse().unwrap()).unwrap_or(H);
-    for m in [0.078, 0.2] {
-        let load = Load { f_x: 0.0, f_z: 10.0, m };
-        let mut rig = ContactRig::new(&s, &two_point_pose(&s, l, 1e-5));
-        rig.world_mut().integration_parameters.num_solver_iterations = iters;
-        for i in 0..(0.12 / h) as usize {
-            let w = rig.step(h, &load.force(), &load.moment());
-            if i % ((0.01/h) as usize) == 0 {
-                let t = rig.tip_pose();
-                let axis = t.rotation * Vector3::z();
-                eprintln!(
-                    "M {m} t {:.4} tip [{:.3} {:.3}] mm tilt {:.4} contacts {} F [{:.2} {:.2} {:.2}] geo {:?}",
-                    i as f64 * h,
-                    1e3 * t.translation.x,
-                    1e3 * t.translation.z,
-                    axis.x.atan2(-axis.z),
-                    rig.contacts().len(),
-                    w.force.x, w.force.y, w.force.z,
-                    contact_geometry(&rig)
-                );
-            }
-        }
-        let o = rig.tip_pose();
-        eprintln!("tip pose {o}");
-        for p in rig.contacts() {
-            if p.force.norm() > 0.05 {
-                eprintln!("  point {:.2?} mm normal {:.3?} force {:.2?}", (p.point*1e3).as_slice(), p.normal.as_slice(), p.force.as_slice());
-            }
-        }
+    let upright = Isometry3::from_parts(
+        Translation3::new(0.0, 0.0, -0.02),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+    );
+    let mut rig = ContactRig::new(&s, &upright);
+    let mut deepest: f64 = 0.0;
+    for _ in 0..(0.05 / H) as usize {
+        rig.step(H, &Vector3::new(10.0, 0.0, 0.0), &Vector3::zeros());
+        deepest = deepest.max(rig.max_penetration());
     }
+    eprintln!("deepest penetration {:.3} mm", 1e3 * deepest);
+    assert!(
+        deepest > 2e-4,
+        "the free peg now holds on the wall ({:.4} mm): enable the Whitney test",
+        1e3 * deepest
+    );
 }

@@ -63,7 +63,9 @@ impl RunCost {
     /// As [`Self::of`] with other coefficients.
     pub fn with(scenario: &Scenario, plant: PlantKind, c: &Calibration) -> Self {
         let spec = &scenario.spec;
-        let ticks = (spec.task.duration * spec.controller.rate_hz).ceil().max(0.0) as u64;
+        let ticks = (spec.task.duration * spec.controller.rate_hz)
+            .ceil()
+            .max(0.0) as u64;
         let (physics_steps, block_pieces) = match plant {
             PlantKind::Kinematic => (0, 0),
             PlantKind::Physics => (

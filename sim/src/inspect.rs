@@ -9,8 +9,8 @@ use cdsim_controller::{
 use serde::Serialize;
 
 use crate::cost::RunCost;
-use crate::plants::PlantKind;
 use crate::error::{Error, Result};
+use crate::plants::PlantKind;
 use crate::report::{homogeneous, rows};
 use crate::scenario::Scenario;
 

@@ -430,6 +430,17 @@ fn a_run_estimated_past_the_limit_is_refused_before_it_starts_unless_the_flag_ra
     );
     // A short run under a small limit is not refused.
     let short = scenario_with(dir.path(), |_| {});
-    let out = cdsim(&["run", &short, "--kinematic", "--no-record", "--max-minutes", "0.1"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = cdsim(&[
+        "run",
+        &short,
+        "--kinematic",
+        "--no-record",
+        "--max-minutes",
+        "0.1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -9,13 +9,14 @@
 
 use nalgebra::{Isometry3, Vector3};
 use rapier3d::prelude::{
-    ColliderHandle, PhysicsWorld, Real, RigidBodyBuilder, RigidBodyHandle,
+    ColliderHandle, GenericJointBuilder, JointAxesMask, PhysicsWorld, Real, RigidBodyBuilder,
+    RigidBodyHandle,
 };
 
 use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
 use super::units::Units;
-use crate::plant::{ContactPoint, Wrench};
+use crate::plant::ContactPoint;
 use crate::scenario::Scenario;
 
 /// The rig: a fixed block and a free peg.
@@ -47,9 +48,7 @@ impl ContactRig {
         ip.contact_softness.damping_ratio = s.physics.contact_damping_ratio as Real;
         ip.static_contact_softness.natural_frequency = 2.0 * s.physics.contact_frequency_hz as Real;
         ip.static_contact_softness.damping_ratio = s.physics.contact_damping_ratio as Real;
-        let block = world
-            .bodies
-            .insert(RigidBodyBuilder::fixed());
+        let block = world.bodies.insert(RigidBodyBuilder::fixed());
         for c in hole_colliders(
             &units,
             &Isometry3::identity(),
@@ -67,6 +66,24 @@ impl ContactRig {
                 .pose(units.pose(t_hole_tip))
                 .can_sleep(false),
         );
+        // The peg is the one link of a multibody on a joint free in all six axes, rooted at the
+        // block: its contacts then take rapier's multibody (generic) path, the path of the arms'
+        // peg in the cell. (As a plain free rigid body it behaves the same way on the wall: see
+        // tests/two_point_contact.rs.)
+        let free = GenericJointBuilder::new(JointAxesMask::empty())
+            .local_frame1(units.pose(t_hole_tip))
+            .build();
+        let joint = world
+            .multibody_joints
+            .insert(block, body, free, true)
+            .expect("a free joint between two bodies");
+        let mb = world
+            .multibody_joints
+            .get_mut(joint)
+            .map(|(mb, _)| mb)
+            .expect("the peg's multibody");
+        mb.forward_kinematics(&world.bodies, true);
+        mb.update_rigid_bodies(&mut world.bodies, true);
         let peg = world.colliders.insert_with_parent(
             peg_collider(&units, &Isometry3::identity(), &s.peg, &s.physics),
             body,
@@ -82,8 +99,8 @@ impl ContactRig {
     }
 
     /// Advances by `h` with `force` and `moment` (N, N·m, in Σ_hole) applied at the tip (the origin
-    /// of Σ_T); returns the wrench the hole puts on the peg (about the tip, in Σ_hole).
-    pub fn step(&mut self, h: f64, force: &Vector3<f64>, moment: &Vector3<f64>) -> Wrench {
+    /// of Σ_T); refreshes [`Self::contacts`].
+    pub fn step(&mut self, h: f64, force: &Vector3<f64>, moment: &Vector3<f64>) {
         let tip = self.tip_pose();
         let rb = &mut self.world.bodies[self.body];
         rb.reset_forces(true);
@@ -96,7 +113,7 @@ impl ContactRig {
         self.world.integration_parameters.dt = h as Real;
         self.world.step();
         let tip = self.tip_pose();
-        let w = sensor::read(
+        sensor::read(
             &self.world,
             &self.units,
             self.peg,
@@ -104,17 +121,24 @@ impl ContactRig {
             h,
             &mut self.points,
         );
-        Wrench {
-            force: w.force_world,
-            torque: w.torque,
-            force_world: w.force_world,
+    }
+
+    /// The deepest penetration among the solver's contacts of the last step, m (0 if none).
+    pub fn max_penetration(&self) -> f64 {
+        let mut deepest: f64 = 0.0;
+        for pair in self.world.narrow_phase.contact_pairs_with(self.peg) {
+            for m in pair.solver_manifolds() {
+                for sc in &m.data.solver_contacts {
+                    deepest = deepest.max(-self.units.length_si(sc.dist));
+                }
+            }
         }
+        deepest
     }
 
     /// `T_hole_tip` now.
     pub fn tip_pose(&self) -> Isometry3<f64> {
-        self.units
-            .pose_si(self.world.bodies[self.body].position())
+        self.units.pose_si(self.world.bodies[self.body].position())
     }
 
     /// Linear velocity of the peg's centre of mass in Σ_hole, m/s.
@@ -125,6 +149,17 @@ impl ContactRig {
     /// The rapier world (its integration parameters, for convergence studies).
     pub fn world_mut(&mut self) -> &mut PhysicsWorld {
         &mut self.world
+    }
+
+    /// The peg body's mass (kg) and its principal inertia (kg·m²), for checks.
+    pub fn peg_mass_properties(&self) -> (f64, Vector3<f64>) {
+        let mp = self.world.bodies[self.body].mass_properties().local_mprops;
+        let i = mp.principal_inertia();
+        let u2 = self.units.per_metre * self.units.per_metre;
+        (
+            mp.mass() as f64,
+            Vector3::new(i.x as f64, i.y as f64, i.z as f64) / u2,
+        )
     }
 
     /// The contacts of the last step (Σ_hole).

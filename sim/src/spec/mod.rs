@@ -244,12 +244,11 @@ impl Default for PhysicsSpec {
 pub enum PegTip {
     /// A flat end face with a filleted edge of `edge_radius` (a rounded cylinder): it can wedge
     /// and jam at the mouth as real pegs do. Needs the millimetre world
-    /// (`physics.length_unit = 1000`, the default): in metres parry's f32 contacts of it are wrong.
-    /// Not yet the default: its contact impulses read about twice the force the arms' springs
-    /// hold at rest (coincident manifold points; see the README, "contacts").
+    /// (`physics.length_unit = 1000`, the default): in metres parry's f32 contacts of it are wrong
+    /// (README, "contacts").
+    #[default]
     Flat,
     /// A hemispherical end of the peg's radius (a capsule): self-centring.
-    #[default]
     Round,
 }
 
@@ -275,7 +274,7 @@ impl Default for PegSpec {
             diameter: 0.020,
             length: 0.080,
             density: 7850.0,
-            tip: PegTip::Round,
+            tip: PegTip::Flat,
             edge_radius: 0.0005,
         }
     }
