@@ -40,6 +40,9 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vect
 
 const H: f64 = 1.0 / 4000.0;
 
+const WATCH: f64 = 0.2;
+const RAMP: f64 = 0.1;
+
 /// hole_z's peg (flat tip) and block, with a sharp mouth, friction `mu` and diametral clearance
 /// `clearance`.
 fn scenario(mu: f64, clearance: f64) -> Scenario {
@@ -127,21 +130,23 @@ fn jamming_moment(load: &Load, mu: f64, ((xa, za), (xb, zb)): ((f64, f64), (f64,
 /// What happened to the peg.
 #[derive(Debug)]
 struct Outcome {
-    /// Depth gained from 20 ms to 120 ms after the load was applied, m.
+    /// Depth gained over `WATCH` once the load is whole, m.
     advance: f64,
-    /// A and B at 20 ms.
+    /// A and B when the load is whole.
     geometry: Option<((f64, f64), (f64, f64))>,
 }
 
-/// Places the peg in two-point contact at depth `l` (10 µm short of it), applies `load`, and
-/// watches it for 120 ms.
+/// Places the peg in two-point contact at depth `l` (10 µm short of it), applies `load` over
+/// `RAMP` and watches it for `WATCH`.
 fn push(s: &Scenario, l: f64, load: Load) -> Outcome {
     let mut rig = ContactRig::new(s, &two_point_pose(s, l, 1e-5));
     let mut geometry = None;
     let mut z20 = 0.0;
-    for i in 0..(0.12 / H) as usize {
-        rig.step(H, &load.force(), &load.moment());
-        if i == (0.02 / H) as usize {
+    for i in 0..((RAMP + WATCH) / H) as usize {
+        // The load grows over RAMP: quasi-static, no impact squeezing the peg in.
+        let share = (i as f64 * H / RAMP).min(1.0);
+        rig.step(H, &(load.force() * share), &(load.moment() * share));
+        if i == (RAMP / H) as usize {
             geometry = contact_geometry(&rig);
             z20 = rig.tip_pose().translation.z;
         }
@@ -152,7 +157,7 @@ fn push(s: &Scenario, l: f64, load: Load) -> Outcome {
     }
 }
 
-/// Proceeds: more than 1 mm in 100 ms; jams: less than 0.05 mm.
+/// Proceeds: more than 1 mm in `WATCH` (0.2 s); jams: less than 0.05 mm.
 fn check_side(label: &str, outcome: &Outcome, jam_predicted: bool) {
     if jam_predicted {
         assert!(
@@ -191,9 +196,9 @@ fn boundary(s: &Scenario, l: f64, load: Load) -> f64 {
 }
 
 #[test]
-#[ignore = "blocked (issue 10): on the rig the free peg under a moment turns into the walls \
-            (tilt 0.034 → 0.064 rad in 0.1 s at 0.078 N·m, with 1, 4 or 16 solver iterations) \
-            instead of holding two-point contact; see the issue note"]
+#[ignore = "blocked (issue 10): below the line the rig's peg does not slide in; it is held by \
+            contact forces of ~1.2 kN at A and B against a 10 N push (see the test below and \
+            the issue note)"]
 fn two_point_contact_jams_beyond_whitneys_line_and_slides_below_it() {
     let l = 0.012;
     for (mu, clearance, f_x) in [
@@ -245,8 +250,13 @@ fn two_point_contact_jams_beyond_whitneys_line_and_slides_below_it() {
 /// stabilisation iterations, clustering on, warm start off, 30 Hz contacts, 8 segments, a chamfer,
 /// in metres, as a capsule, and as a free rigid body or a multibody link alike. Contacts report
 /// their depth right all along (−0.2 mm at 20 ms, −0.84 mm at 100 ms, the geometric value): it
-/// is the solver that does not push back. The arms' peg in the cell (kilograms of links behind
-/// it, joint springs) holds on the same walls (`tests/contact_mechanics.rs`).
+/// is the solver that does not push back; the creep slows with the contacts' stiffness (about 7×
+/// at 1000 Hz instead of 240 Hz) and with the peg's mass. In two-point contact (l = 12 mm, μ 0.4,
+/// F_z = 10 N, the load ramped in over 0.1 s) at M = 0.6 M*, where the theory has the peg slide
+/// in, it stays (−0.04 mm in 0.2 s; at 1000 Hz with a 100× heavier peg −0.004 mm), its contacts at
+/// A and B reporting about 1.2 kN each: a squeeze that friction holds. The arms' peg in the cell
+/// (kilograms of links behind it, joint springs) holds on the same walls
+/// (`tests/contact_mechanics.rs`, `tests/physics.rs`).
 #[test]
 fn a_free_peg_pushed_sideways_in_the_bore_sinks_into_the_wall() {
     let s = scenario(0.4, 0.0004);

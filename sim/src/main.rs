@@ -131,7 +131,7 @@ fn dispatch(command: Command) -> Result<()> {
             if !(record_rate > 0.0 && record_rate.is_finite()) {
                 anyhow::bail!("--record-rate must be > 0, got {record_rate}");
             }
-            if !(max_minutes > 0.0) {
+            if max_minutes.is_nan() || max_minutes <= 0.0 {
                 anyhow::bail!("--max-minutes must be > 0, got {max_minutes}");
             }
             let loaded = Scenario::load(&scenario)?;
