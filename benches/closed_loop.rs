@@ -7,6 +7,11 @@
 //!   physics+record_100Hz 1.06 s (+17 %, recorder creation and final flush included).
 //! - 2026-12-13, shapes sent as columns: physics_tick_in_contact 0.92 ms; closed_loop_4s physics
 //!   1.030 s, physics+record_100Hz 1.070 s (+3.9 %).
+//! - 2026-12-16, flat peg (default), chamfered hole (97 block colliders), `-- physics_tick
+//!   --measurement-time 5`: physics_tick_free 111 µs, physics_tick_in_contact 1.85 ms (368 solver
+//!   contacts on the pressed flat end, against the capsule's 0.92 ms); collision groups (418 → 99
+//!   contact pairs at rest, summaries bit-identical): 126 µs and 1.72 ms (−7 % in contact; the
+//!   free tick within this VM's run-to-run noise).
 
 use cdsim::physics::PhysicsPlant;
 use cdsim::plant::{ContactReading, Plant};
@@ -26,6 +31,18 @@ fn plant(run: &Run) -> PhysicsPlant {
 }
 
 fn bench(c: &mut Criterion) {
+    // The arms holding their start posture, the peg 60 mm out of the hole: no contacts.
+    let run = Run::new(&cdsim_suite::load("hole_z"), None).unwrap();
+    let mut free = plant(&run);
+    let (q0, k0) = (*run.controller.q_ref(), run.controller.k_joint());
+    let mut reading = ContactReading::default();
+    c.bench_function("physics_tick_free (4 substeps)", |b| {
+        b.iter(|| {
+            free.world.set_impedance(&q0, &k0);
+            free.world.advance(1e-3, &mut reading).unwrap()
+        })
+    });
+
     // A world pressed into the hole's bottom: contacts active every step.
     let mut s = cdsim_suite::load("hole_z");
     s.spec.task.depth = s.spec.hole.depth + 0.003;

@@ -8,6 +8,7 @@
 //! perfect model does.
 
 pub mod arm;
+pub mod groups;
 pub mod probe;
 pub mod rig;
 pub mod sensor;

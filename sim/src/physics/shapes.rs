@@ -4,6 +4,7 @@
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rapier3d::prelude::{Collider, ColliderBuilder};
 
+use super::groups::Role;
 use super::units::Units;
 use crate::scene::{self, PegProfile};
 use crate::spec::{HoleSpec, PegSpec, PhysicsSpec};
@@ -42,6 +43,7 @@ pub fn peg_collider(
     builder
         .density(units.density(peg.density))
         .friction(physics.friction as _)
+        .collision_groups(Role::Peg.groups())
         .build()
 }
 
@@ -63,6 +65,7 @@ pub fn hole_colliders(
                 .position(units.pose(&(t_owner_obj * piece.pose)))
                 .density(units.density(hole.density))
                 .friction(physics.friction as _)
+                .collision_groups(Role::Block.groups())
                 .build()
         })
         .collect()

@@ -8,6 +8,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::prelude::*;
 
 use super::arm::{ArmHandles, load_arm};
+use super::groups::Role;
 use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
 use super::units::{Units, mat3, rotation_matrix};
@@ -81,6 +82,13 @@ impl CellWorld {
             &qb,
         )?;
 
+        for (arm, role) in [(&arm_a, Role::ArmA), (&arm_b, Role::ArmB)] {
+            for (_, body) in &arm.bodies {
+                for c in world.bodies[*body].colliders().to_vec() {
+                    world.colliders[c].set_collision_groups(role.groups());
+                }
+            }
+        }
         let block = hole_colliders(
             &units,
             &(cell.t_flange_obj * scenario.t_obj_hole()),
