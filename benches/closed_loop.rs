@@ -12,6 +12,10 @@
 //!   contacts on the pressed flat end, against the capsule's 0.92 ms); collision groups (418 → 99
 //!   contact pairs at rest, summaries bit-identical): 126 µs and 1.72 ms (−7 % in contact; the
 //!   free tick within this VM's run-to-run noise).
+//! - 2026-12-16, 1 substep and 0.5 mm prediction distance (the convergence study, README), `--
+//!   --measurement-time 5`: physics_tick_free 27.8 µs, physics_tick_in_contact 290 µs,
+//!   closed_loop_4s physics 0.276 s, physics+record_100Hz 0.342 s (+24 %: the recorder's cost is
+//!   unchanged, the physics' shrank; above the 20 % this bench is meant to hold, not yet fixed).
 
 use cdsim::physics::PhysicsPlant;
 use cdsim::plant::{ContactReading, Plant};
@@ -36,7 +40,7 @@ fn bench(c: &mut Criterion) {
     let mut free = plant(&run);
     let (q0, k0) = (*run.controller.q_ref(), run.controller.k_joint());
     let mut reading = ContactReading::default();
-    c.bench_function("physics_tick_free (4 substeps)", |b| {
+    c.bench_function("physics_tick_free", |b| {
         b.iter(|| {
             free.world.set_impedance(&q0, &k0);
             free.world.advance(1e-3, &mut reading).unwrap()
@@ -54,7 +58,7 @@ fn bench(c: &mut Criterion) {
     let q = *run.controller.q_ref();
     let k = run.controller.k_joint();
     let mut reading = ContactReading::default();
-    c.bench_function("physics_tick_in_contact (4 substeps)", |b| {
+    c.bench_function("physics_tick_in_contact", |b| {
         b.iter(|| {
             p.world.set_impedance(&q, &k);
             p.world.advance(1e-3, &mut reading).unwrap()

@@ -16,6 +16,7 @@
 //! | summary | [`summary`] |
 
 pub mod baseline;
+pub mod converge;
 pub mod cost;
 pub mod error;
 pub mod events;

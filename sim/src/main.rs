@@ -96,6 +96,24 @@ enum Command {
         #[arg(long)]
         summaries: Option<PathBuf>,
     },
+    /// How the contact metrics move with the physics' resolution (substeps, prediction distance,
+    /// contact stiffness), one setting at a time, each against its finest value.
+    Converge {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Substeps per control tick to try (the last is the reference).
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 4, 8, 16])]
+        substeps: Vec<usize>,
+        /// Contact prediction distances to try, m (the last is the reference).
+        #[arg(long, value_delimiter = ',', default_values_t = [0.0005, 0.001, 0.002, 0.004])]
+        prediction: Vec<f64>,
+        /// Contact natural frequencies to try, Hz (the last is the reference).
+        #[arg(long, value_delimiter = ',', default_values_t = [120.0, 240.0, 480.0, 960.0])]
+        contact_hz: Vec<f64>,
+        /// Also write the rows as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
     Inspect {
         /// Scenario file (TOML).
@@ -195,6 +213,31 @@ fn dispatch(command: Command) -> Result<()> {
             scenarios,
             summaries,
         } => baseline::compare_modes(&scenarios, summaries.as_deref(), &mut std::io::stdout())?,
+        Command::Converge {
+            scenario,
+            substeps,
+            prediction,
+            contact_hz,
+            json,
+        } => {
+            use cdsim::converge::{Knob, Study};
+            let s = Scenario::load(&scenario)?;
+            let study = Study {
+                axes: vec![
+                    (Knob::Substeps, substeps.iter().map(|&n| n as f64).collect()),
+                    (Knob::PredictionDistance, prediction),
+                    (Knob::ContactFrequency, contact_hz),
+                ]
+                .into_iter()
+                .filter(|(_, v)| !v.is_empty())
+                .collect(),
+            };
+            let rows = cdsim::converge::run(&s, &study, &mut std::io::stdout())?;
+            if let Some(p) = json {
+                std::fs::write(&p, serde_json::to_string_pretty(&rows)? + "\n")
+                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
+            }
+        }
         Command::Inspect {
             scenario,
             q_a,

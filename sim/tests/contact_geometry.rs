@@ -37,7 +37,13 @@ fn cell() -> (PegSpec, HoleSpec, PhysicsSpec) {
         chamfer: 0.001,
         ..Default::default()
     };
-    (peg, hole, PhysicsSpec::default())
+    // The 2 mm prediction distance the figures in the README were taken with (the default is
+    // 0.5 mm since the convergence study): more pairs within it, a harder test.
+    let physics = PhysicsSpec {
+        prediction_distance: 0.002,
+        ..Default::default()
+    };
+    (peg, hole, physics)
 }
 
 /// A convex shape by its support function, in Σ_obj: a cylinder core (the rounded cylinder less

@@ -444,3 +444,38 @@ fn a_run_estimated_past_the_limit_is_refused_before_it_starts_unless_the_flag_ra
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn converge_tabulates_each_setting_against_its_finest_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("converge.json");
+    let out = cdsim(&[
+        "converge",
+        &assets().join("scenarios/hole_z.toml").to_string_lossy(),
+        "--substeps",
+        "2,4",
+        "--prediction",
+        "0.002",
+        "--contact-hz",
+        "240",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("| `physics.substeps` | 2 |"), "{table}");
+    let rows: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    // The finest value of each setting is its own reference; the coarser one differs from it.
+    for i in [1, 2, 3] {
+        assert_eq!(rows[i]["max_force_deviation"], 0.0, "{:?}", rows[i]);
+    }
+    let coarse = rows[0]["max_force_deviation"].as_f64().unwrap();
+    assert!(coarse > 0.0 && coarse < 1.0, "2 vs 4 substeps: {coarse}");
+    assert!(rows.iter().all(|r| r["success"] == true), "{rows:?}");
+}

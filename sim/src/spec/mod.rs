@@ -202,14 +202,16 @@ impl Default for TaskSpec {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsSpec {
-    /// Physics steps per control tick (each with one solver iteration).
+    /// Physics steps per control tick (each with one solver iteration). 1: the peaks of forces and
+    /// the impulse are within 2.3 % of 16 substeps' (4 substeps: within 4.8 %), `cdsim converge`.
     pub substeps: usize,
     /// Damping ratio ζ of the joint impedance (the paper's D_i). A negative value is accepted
     /// and is unstable on purpose: it exists to exercise the divergence handling.
     pub damping_ratio: f64,
     /// Friction coefficient of peg and hole (μ).
     pub friction: f64,
-    /// Contact prediction distance, m (rapier's default 2 cm is far too coarse here).
+    /// Contact prediction distance, m (rapier's default 2 cm is far too coarse here; 0.5 mm is
+    /// within 0.4 % of 4 mm on every contact metric, `cdsim converge`).
     pub prediction_distance: f64,
     /// Natural frequency of contact softness, Hz.
     pub contact_frequency_hz: f64,
@@ -226,10 +228,10 @@ pub struct PhysicsSpec {
 impl Default for PhysicsSpec {
     fn default() -> Self {
         Self {
-            substeps: 4,
+            substeps: 1,
             damping_ratio: 0.7,
             friction: 0.4,
-            prediction_distance: 0.002,
+            prediction_distance: 0.0005,
             contact_frequency_hz: 240.0,
             contact_damping_ratio: 1.0,
             max_joint_speed: 20.0,

@@ -1,0 +1,165 @@
+//! `cdsim converge`: how the contact metrics move with the physics' resolution. One setting is
+//! varied at a time around the scenario's own (physics substeps per tick, contact prediction
+//! distance, contact stiffness), every run in the physics with the scenario's mode, and each
+//! metric is compared with the finest value of that setting (most substeps, largest prediction
+//! distance, stiffest contacts), the closest the engine gets to converged. The defaults are
+//! chosen from this table (README, "the physics").
+
+use std::io::Write;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::baseline::run_physics;
+use crate::error::{Error, Result};
+use crate::scenario::Scenario;
+
+/// A setting of `[physics]` the study varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Knob {
+    /// `physics.substeps`.
+    Substeps,
+    /// `physics.prediction_distance` (m).
+    PredictionDistance,
+    /// `physics.contact_frequency_hz`.
+    ContactFrequency,
+}
+
+impl Knob {
+    /// The scenario field.
+    pub fn field(self) -> &'static str {
+        match self {
+            Knob::Substeps => "physics.substeps",
+            Knob::PredictionDistance => "physics.prediction_distance",
+            Knob::ContactFrequency => "physics.contact_frequency_hz",
+        }
+    }
+
+    fn apply(self, s: &mut Scenario, v: f64) {
+        let p = &mut s.spec.physics;
+        match self {
+            Knob::Substeps => p.substeps = v as usize,
+            Knob::PredictionDistance => p.prediction_distance = v,
+            Knob::ContactFrequency => p.contact_frequency_hz = v,
+        }
+    }
+}
+
+/// What the study runs: values per setting (each list ends with the finest).
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub axes: Vec<(Knob, Vec<f64>)>,
+}
+
+impl Default for Study {
+    fn default() -> Self {
+        Self {
+            axes: vec![
+                (Knob::Substeps, vec![1.0, 2.0, 4.0, 8.0, 16.0]),
+                (Knob::PredictionDistance, vec![0.0005, 0.001, 0.002, 0.004]),
+                (Knob::ContactFrequency, vec![120.0, 240.0, 480.0, 960.0]),
+            ],
+        }
+    }
+}
+
+/// The metrics of one run of the study.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub knob: Knob,
+    pub value: f64,
+    pub success: bool,
+    pub peak_contact_force_n: f64,
+    pub peak_lateral_force_n: f64,
+    pub peak_axial_force_n: f64,
+    pub mean_contact_force_n: f64,
+    pub contact_impulse_ns: f64,
+    pub time_to_insert_s: Option<f64>,
+    /// Largest relative difference of the four forces and the impulse from the finest value.
+    pub max_force_deviation: f64,
+    /// Wall-clock time of the run, s.
+    pub wall_time_s: f64,
+}
+
+impl Row {
+    fn forces(&self) -> [f64; 5] {
+        [
+            self.peak_contact_force_n,
+            self.peak_lateral_force_n,
+            self.peak_axial_force_n,
+            self.mean_contact_force_n,
+            self.contact_impulse_ns,
+        ]
+    }
+}
+
+/// Runs the study on `scenario`, printing each row as it is done; returns all rows.
+pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Vec<Row>> {
+    let io = |cause| Error::Io {
+        path: "stdout".into(),
+        what: "cannot print",
+        cause,
+    };
+    writeln!(
+        out,
+        "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    )
+    .map_err(io)?;
+    let mode = scenario.spec.controller.mode;
+    let mut rows = Vec::new();
+    for (knob, values) in &study.axes {
+        let mut axis = Vec::new();
+        for &v in values {
+            let mut s = scenario.clone();
+            knob.apply(&mut s, v);
+            s.spec.check().map_err(|cause| Error::Field {
+                path: scenario.path.clone(),
+                cause,
+            })?;
+            let t0 = Instant::now();
+            let summary = run_physics(&s, mode)?;
+            let p = summary.physics.clone().unwrap_or_default();
+            axis.push(Row {
+                knob: *knob,
+                value: v,
+                success: p.success,
+                peak_contact_force_n: p.peak_contact_force_n,
+                peak_lateral_force_n: p.peak_lateral_force_n,
+                peak_axial_force_n: p.peak_axial_force_n,
+                mean_contact_force_n: p.mean_contact_force_n,
+                contact_impulse_ns: p.contact_impulse_ns,
+                time_to_insert_s: p.time_to_insert_s,
+                max_force_deviation: f64::NAN,
+                wall_time_s: t0.elapsed().as_secs_f64(),
+            });
+        }
+        let finest = axis.last().map(Row::forces).unwrap_or_default();
+        for r in &mut axis {
+            r.max_force_deviation = r
+                .forces()
+                .iter()
+                .zip(&finest)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1e-9))
+                .fold(0.0, f64::max);
+            writeln!(
+                out,
+                "| `{}` | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.1} % | {:.1} |",
+                knob.field(),
+                r.value,
+                if r.success { "yes" } else { "no" },
+                r.peak_contact_force_n,
+                r.peak_lateral_force_n,
+                r.peak_axial_force_n,
+                r.mean_contact_force_n,
+                r.contact_impulse_ns,
+                r.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
+                100.0 * r.max_force_deviation,
+                r.wall_time_s
+            )
+            .map_err(io)?;
+        }
+        rows.extend(axis);
+    }
+    Ok(rows)
+}
