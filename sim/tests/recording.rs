@@ -203,7 +203,13 @@ fn a_signal_stops_the_run_at_the_next_tick_and_loses_nothing() {
         let dir = tempfile::tempdir().unwrap();
         let summary = dir.path().join("s.json");
         let rrd = dir.path().join("s.rrd");
-        let scenario = assets().join("scenarios/hole_z.toml");
+        // hole_z held 60 s at the end: the run lasts seconds of wall time whatever the machine.
+        let text = std::fs::read_to_string(assets().join("scenarios/hole_z.toml"))
+            .unwrap()
+            .replace("duration = 8.0", "duration = 60.0");
+        assert!(text.contains("duration = 60.0"));
+        let scenario =
+            std::path::PathBuf::from(common::write_scenario(dir.path(), "long.toml", &text));
         let child = std::process::Command::new(env!("CARGO_BIN_EXE_cdsim"))
             .args([
                 "run",
@@ -217,7 +223,7 @@ fn a_signal_stops_the_run_at_the_next_tick_and_loses_nothing() {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        // Well into the 8 s run (it takes about 6 s here), before its end.
+        // Well into the 60 s run (about 1.5 s of wall time per 8 s here), before its end.
         std::thread::sleep(std::time::Duration::from_millis(1500));
         let killed = std::process::Command::new("kill")
             .args([signal, &child.id().to_string()])
@@ -232,7 +238,7 @@ fn a_signal_stops_the_run_at_the_next_tick_and_loses_nothing() {
             serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
         assert_eq!(v["interrupted"], true, "{signal}");
         let steps = v["steps"].as_u64().unwrap();
-        assert!(steps > 0 && steps < 8000, "{signal}: {steps} steps");
+        assert!(steps > 0 && steps < 60_000, "{signal}: {steps} steps");
         let chunks = chunks(&rrd);
         let texts = event_texts(&chunks);
         assert!(
