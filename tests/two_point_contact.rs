@@ -1,7 +1,9 @@
 //! Two-point contact, jamming and wedging of the simulated peg against Whitney's quasi-static
 //! theory (D. E. Whitney, "Quasi-static assembly of compliantly supported rigid parts", ASME J.
-//! Dyn. Sys. Meas. Control 104, 1982), on the contact rig (`cdsim::physics::rig`): the scenario's
-//! flat-ended peg free in its block's hole, the wrench applied at the tip exactly known.
+//! Dyn. Sys. Meas. Control 104, 1982), in the cell: the arm holds the peg compliantly, as in
+//! Whitney's setting, and the load it applies at the tip is what the F/T sensor reads (at rest or
+//! sliding slowly the arm applies minus the contacts' wrench; the sensor's moment is moved from
+//! the peg's base to the tip).
 //!
 //! # Jamming (derived here in the rig's frame, small tilt)
 //!
@@ -21,27 +23,32 @@
 //!
 //! So it jams when μ(F_x + 2N₂) ≥ F_z. With ε = F_x/F_z, m = M/(rF_z) and λ = l/(μd) (sharp
 //! corners) this is m ≥ λ − (1 + λ)με: Whitney's two-point line of the jamming diagram, which
-//! passes through the one-point corner (ε, m) = (1/μ, −1) with slope −(1 + λ)μ. The tests take
-//! A and B where the simulation's contacts are (the tip's 0.5 mm fillet moves A up the wall).
+//! passes through the one-point corner (ε, m) = (1/μ, −1) with slope −(1 + λ)μ. While the peg
+//! slides in two-point contact, friction is saturated at both points and the load lies *on* the
+//! line; a load beyond it is held (jammed); a load short of it cannot last quasi-statically (the
+//! peg would accelerate), so a slow insertion shows points on the line and beyond it. Here ε is
+//! taken towards A (the lateral force's magnitude), the side that favours jamming, and l is the
+//! tip's depth (the fillet moves A up by 0.85 mm: the line is the sharp-corner one).
 //!
 //! # Wedging
 //!
 //! Whitney's wedging condition: in two-point contact at l < μd the line AB lies inside both
 //! friction cones (its angle to the wall normals, atan(l/d), is below atan μ), so the two contact
 //! forces can balance each other along AB whatever the applied push: once squeezed, the peg holds
-//! without any moment, and pushing harder does not free it. At l > μd they cannot, and a pure push
-//! slides it in. Since the contacts resolve a penetration rather than store elastic energy, the
-//! test squeezes the peg with a moment and then removes the moment while pushing.
+//! without the moment that jamming needs. At l > μd they cannot: a stalled peg there always
+//! carries a load on or beyond the line.
 
 use cdsim::Scenario;
+use cdsim::observer::Tick;
 use cdsim::physics::rig::ContactRig;
+use cdsim::plant::Sample;
+use cdsim::plants::{self, PlantKind};
+use cdsim::run::Run;
 use cdsim::spec::PegTip;
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use cdsim_controller::controller::{ControlOutput, Mode};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 const H: f64 = 1.0 / 4000.0;
-
-const WATCH: f64 = 0.2;
-const RAMP: f64 = 0.1;
 
 /// hole_z's peg (flat tip) and block, with a sharp mouth, friction `mu` and diametral clearance
 /// `clearance`.
@@ -54,209 +61,169 @@ fn scenario(mu: f64, clearance: f64) -> Scenario {
     s
 }
 
-/// `T_hole_tip` of the peg tilted θ in the x–z plane, its tip corner `gap` short of the +x wall at
-/// insertion depth `l` (B on the mouth edge when `gap` is 0): θ from d cos θ + l sin θ = D − gap.
-fn two_point_pose(s: &Scenario, l: f64, gap: f64) -> Isometry3<f64> {
-    let d = s.spec.peg.diameter;
-    let big_d = d + s.spec.hole.clearance;
-    let r = 0.5 * d;
-    let mut theta: f64 = 0.0;
-    for _ in 0..50 {
-        // Newton on d cos θ + l sin θ − (D − gap).
-        let f = d * theta.cos() + l * theta.sin() - (big_d - gap);
-        theta -= f / (-d * theta.sin() + l * theta.cos());
-    }
-    // Σ_T: z_T along the peg into the hole, x_T across towards A.
-    let z = Vector3::new(theta.sin(), 0.0, -theta.cos());
-    let x = Vector3::new(theta.cos(), 0.0, theta.sin());
-    let y = z.cross(&x);
-    let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
-    let centre = Vector3::new(
-        0.5 * big_d - gap - r * theta.cos(),
-        0.0,
-        r * theta.sin() - l * theta.cos(),
-    );
-    Isometry3::from_parts(
-        Translation3::from(centre),
-        UnitQuaternion::from_rotation_matrix(&rot),
-    )
-}
-
-/// The applied load: lateral force towards A, axial push, moment pressing B (N, N, N·m).
+/// One tick in two-point contact: the load's m, Whitney's line at the tip's depth, and whether
+/// the peg advanced.
 #[derive(Clone, Copy, Debug)]
-struct Load {
-    f_x: f64,
-    f_z: f64,
+struct TwoPoint {
     m: f64,
+    line: f64,
+    sliding: bool,
 }
 
-impl Load {
-    fn force(&self) -> Vector3<f64> {
-        Vector3::new(self.f_x, 0.0, -self.f_z)
-    }
-    fn moment(&self) -> Vector3<f64> {
-        // Pressing the upper peg towards −x (onto B) is a rotation about −y.
-        Vector3::new(0.0, -self.m, 0.0)
-    }
+/// Whether a run ended jammed, and its two-point ticks.
+struct Insertion {
+    jammed: bool,
+    wedged: bool,
+    jam_depth: Option<f64>,
+    ticks: Vec<TwoPoint>,
 }
 
-/// Where A and B are relative to the tip centre O (Σ_hole, x and z), from the contacts of a
-/// step: force-weighted over the points below and above mid-depth of the peg's entry.
-fn contact_geometry(rig: &ContactRig) -> Option<((f64, f64), (f64, f64))> {
-    let o = rig.tip_pose().translation.vector;
-    let (mut a, mut wa, mut b, mut wb) = (Vector3::zeros(), 0.0, Vector3::zeros(), 0.0);
-    for p in rig.contacts() {
-        let w = p.force.norm();
-        if p.point.z < 0.5 * o.z {
-            a += p.point * w;
-            wa += w;
-        } else {
-            b += p.point * w;
-            wb += w;
+/// The cell's insertion with the peg started `tilt` off the hole axis (no offset, no hole error,
+/// sharp mouth, fixed stiffness, friction `mu`); the theory's friction is `mu_theory` (`mu` but
+/// for the test that the check can fail).
+fn insert(mu: f64, mu_theory: f64, tilt: f64) -> Insertion {
+    let mut s = scenario(mu, 0.0004);
+    s.spec.task.hole_position_error = [0.0; 2];
+    s.spec.task.misalignment_offset = [0.0; 2];
+    s.spec.task.misalignment_tilt = [0.0, tilt];
+    let (d, length) = (s.spec.peg.diameter, s.spec.peg.length);
+    let mut run = Run::new(&s, Some(Mode::Fixed)).unwrap();
+    let mut plant = plants::build(PlantKind::Physics, &run).unwrap();
+    let mut ticks = Vec::new();
+    let mut last_depth = f64::NAN;
+    let mut observe = |tick: &Tick, _: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
+        let advance = tick.tip.depth - last_depth;
+        last_depth = tick.tip.depth;
+        let c = sample.contact.as_ref().unwrap();
+        let obj_world = sample.t_world_obj.inverse();
+        // Contact below 2 mm (A, the tip on the wall) and at the mouth (B).
+        let (mut a, mut b) = (0.0, 0.0);
+        for p in &c.points {
+            if (obj_world * Point3::from(p.point)).z < -0.002 {
+                a += p.force.norm();
+            } else {
+                b += p.force.norm();
+            }
         }
-    }
-    (wa > 0.0 && wb > 0.0).then(|| {
-        let (a, b) = (a / wa - o, b / wb - o);
-        ((a.x, a.z), (b.x, b.z))
-    })
-}
-
-/// The moment at which `load` (its F_x, F_z) sits on the jamming line, for A, B and μ.
-fn jamming_moment(load: &Load, mu: f64, ((xa, za), (xb, zb)): ((f64, f64), (f64, f64))) -> f64 {
-    let n2 = 0.5 * (load.f_z / mu - load.f_x);
-    n2 * (zb - za - mu * (xa + xb)) - (mu * xa + za) * load.f_x
-}
-
-/// What happened to the peg.
-#[derive(Debug)]
-struct Outcome {
-    /// Depth gained over `WATCH` once the load is whole, m.
-    advance: f64,
-    /// A and B when the load is whole.
-    geometry: Option<((f64, f64), (f64, f64))>,
-}
-
-/// Places the peg in two-point contact at depth `l` (10 µm short of it), applies `load` over
-/// `RAMP` and watches it for `WATCH`.
-fn push(s: &Scenario, l: f64, load: Load) -> Outcome {
-    let mut rig = ContactRig::new(s, &two_point_pose(s, l, 1e-5));
-    let mut geometry = None;
-    let mut z20 = 0.0;
-    for i in 0..((RAMP + WATCH) / H) as usize {
-        // The load grows over RAMP: quasi-static, no impact squeezing the peg in.
-        let share = (i as f64 * H / RAMP).min(1.0);
-        rig.step(H, &(load.force() * share), &(load.moment() * share));
-        if i == (RAMP / H) as usize {
-            geometry = contact_geometry(&rig);
-            z20 = rig.tip_pose().translation.z;
+        if a > 0.5 && b > 0.5 && tick.tip.depth > 0.003 {
+            // The sensor frame has the axes of Σ_T, z along the peg to the tip, `length` behind it.
+            let w = &c.wrench;
+            let tau_tip = w.torque - Vector3::new(0.0, 0.0, length).cross(&w.force);
+            let f_z = w.force.z.abs();
+            let eps = w.force.xy().norm() / f_z;
+            let lambda = tick.tip.depth / (mu_theory * d);
+            ticks.push(TwoPoint {
+                m: tau_tip.xy().norm() / (0.5 * d * f_z),
+                line: lambda - (1.0 + lambda) * mu_theory * eps,
+                // Faster than 2 mm/s.
+                sliding: advance > 2e-6,
+            });
         }
-    }
-    Outcome {
-        advance: z20 - rig.tip_pose().translation.z,
-        geometry,
-    }
-}
-
-/// Proceeds: more than 1 mm in `WATCH` (0.2 s); jams: less than 0.05 mm.
-fn check_side(label: &str, outcome: &Outcome, jam_predicted: bool) {
-    if jam_predicted {
-        assert!(
-            outcome.advance < 5e-5,
-            "{label}: theory says it jams, it went {:.3} mm further",
-            1e3 * outcome.advance
-        );
-    } else {
-        assert!(
-            outcome.advance > 1e-3,
-            "{label}: theory says it slides in, it went only {:.3} mm",
-            1e3 * outcome.advance
-        );
+        Ok(())
+    };
+    let summary = run.execute(plant.as_mut(), &mut [&mut observe]);
+    assert!(summary.error.is_none(), "{:?}", summary.error);
+    let p = summary.physics.unwrap();
+    Insertion {
+        jammed: p.jammed,
+        wedged: p.wedged,
+        jam_depth: p.jam_depth_m,
+        ticks,
     }
 }
 
-/// The jamming line's moment for `load` at depth `l`, from the contacts the simulation makes
-/// there (a load just on the jamming side holds the peg in place to measure them).
-fn boundary(s: &Scenario, l: f64, load: Load) -> f64 {
-    let mu = s.spec.physics.friction;
-    let r = 0.5 * s.spec.peg.diameter;
-    // Sharp-corner estimate first, then from the contacts under a load 30 % past it.
-    let sharp = jamming_moment(&load, mu, ((r, 0.0), (-r, l)));
-    let probe = push(
-        s,
-        l,
-        Load {
-            m: 1.3 * sharp,
-            ..load
-        },
-    );
-    let geometry = probe
-        .geometry
-        .unwrap_or_else(|| panic!("no two-point contact at l = {l} m: {probe:?}"));
-    jamming_moment(&load, mu, geometry)
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// m / line over the sliding and the stalled two-point ticks.
+fn ratios(ins: &Insertion) -> (Vec<f64>, Vec<f64>) {
+    let r = |sliding: bool| -> Vec<f64> {
+        ins.ticks
+            .iter()
+            .filter(|t| t.sliding == sliding)
+            .map(|t| t.m / t.line)
+            .collect()
+    };
+    (r(true), r(false))
 }
 
 #[test]
-#[ignore = "blocked (issue 10): below the line the rig's peg does not slide in; it is held by \
-            contact forces of ~1.2 kN at A and B against a 10 N push (see the test below and \
-            the issue note)"]
-fn two_point_contact_jams_beyond_whitneys_line_and_slides_below_it() {
-    let l = 0.012;
-    for (mu, clearance, f_x) in [
-        (0.4, 0.0004, 0.0),
-        (0.4, 0.0004, 4.0),
-        (0.2, 0.0004, 0.0),
-        (0.4, 0.0008, 0.0),
-    ] {
-        let s = scenario(mu, clearance);
-        let load = Load {
-            f_x,
-            f_z: 10.0,
-            m: 0.0,
-        };
-        let m_star = boundary(&s, l, load);
-        let r = 0.5 * s.spec.peg.diameter;
-        let lambda = l / (mu * s.spec.peg.diameter);
-        eprintln!(
-            "μ {mu}, c {:.4}, ε {:.2}: jamming moment {m_star:.4} N·m (m* {:.3}; sharp-corner line λ − (1+λ)με = {:.3})",
-            clearance / (s.spec.peg.diameter + clearance),
-            f_x / load.f_z,
-            m_star / (r * load.f_z),
-            lambda - (1.0 + lambda) * mu * f_x / load.f_z
-        );
-        for share in [0.6, 0.85, 1.15, 1.5] {
-            let outcome = push(
-                &s,
-                l,
-                Load {
-                    m: share * m_star,
-                    ..load
-                },
+fn in_two_point_contact_the_load_sits_on_whitneys_line_while_sliding_and_beyond_it_when_jammed() {
+    let mut wedges = 0;
+    for mu in [0.2, 0.4, 0.6] {
+        for tilt in [0.02, 0.03, 0.05] {
+            let ins = insert(mu, mu, tilt);
+            let (sliding, stalled) = ratios(&ins);
+            let d = 0.02;
+            let wedge = ins.jam_depth.is_some_and(|l| l < mu * d);
+            let beyond =
+                stalled.iter().filter(|r| **r >= 0.9).count() as f64 / stalled.len() as f64;
+            eprintln!(
+                "μ {mu}, tilt {tilt}: jammed {} at {:.2} mm (μd {:.0} mm), {} sliding two-point ticks, m/line median {:.3}; {} stalled, {:.1} % at ≥ 0.9 of the line",
+                ins.jammed,
+                1e3 * ins.jam_depth.unwrap_or(f64::NAN),
+                1e3 * mu * d,
+                sliding.len(),
+                median(sliding.clone()),
+                stalled.len(),
+                100.0 * beyond
             );
-            eprintln!("  M = {share} M*: advanced {:.3} mm", 1e3 * outcome.advance);
-            check_side(
-                &format!("μ {mu}, clearance {clearance}, F_x {f_x} N, M = {share} M*"),
-                &outcome,
-                share > 1.0,
+            assert!(
+                ins.jammed,
+                "μ {mu}, tilt {tilt}: the tilted peg does not jam"
             );
+            assert_eq!(
+                ins.wedged, wedge,
+                "μ {mu}, tilt {tilt}: the summary's `wedged`"
+            );
+            assert!(
+                sliding.len() >= 10,
+                "μ {mu}, tilt {tilt}: {} sliding ticks",
+                sliding.len()
+            );
+            let on_line = median(sliding);
+            assert!(
+                (on_line - 1.0).abs() < 0.15,
+                "μ {mu}, tilt {tilt}: sliding, the load is at {on_line:.3} of Whitney's line"
+            );
+            wedges += usize::from(wedge);
+            if !wedge {
+                assert!(
+                    beyond > 0.98,
+                    "μ {mu}, tilt {tilt}: jammed with l > μd, only {:.1} % of the stalled ticks are on or beyond the line",
+                    100.0 * beyond
+                );
+            }
         }
     }
+    // μ 0.6 at 50 mrad stalls 8.8 mm deep, below μd = 12 mm: the one wedge of the nine.
+    assert_eq!(wedges, 1);
 }
 
-/// What blocks the test above, pinned so that a fix is noticed: the scenario's peg, free in the
-/// bore 20 mm deep and pushed sideways at its tip with 10 N, should come to rest in two-point
-/// contact with a penetration of micrometres (as it does pushed axially onto the bottom: 2 µm at
-/// 10 N). Instead it sinks into the wall, faster the lighter it is, and is thrown out of the hole
-/// when friction is off; with 1, 4 or 16 solver iterations, 1 or 8 PGS iterations, 0–4
-/// stabilisation iterations, clustering on, warm start off, 30 Hz contacts, 8 segments, a chamfer,
-/// in metres, as a capsule, and as a free rigid body or a multibody link alike. Contacts report
-/// their depth right all along (−0.2 mm at 20 ms, −0.84 mm at 100 ms, the geometric value): it
-/// is the solver that does not push back; the creep slows with the contacts' stiffness (about 7×
-/// at 1000 Hz instead of 240 Hz) and with the peg's mass. In two-point contact (l = 12 mm, μ 0.4,
-/// F_z = 10 N, the load ramped in over 0.1 s) at M = 0.6 M*, where the theory has the peg slide
-/// in, it stays (−0.04 mm in 0.2 s; at 1000 Hz with a 100× heavier peg −0.004 mm), its contacts at
-/// A and B reporting about 1.2 kN each: a squeeze that friction holds. The arms' peg in the cell
-/// (kilograms of links behind it, joint springs) holds on the same walls
-/// (`tests/contact_mechanics.rs`, `tests/physics.rs`).
+#[test]
+fn with_the_friction_of_the_theory_doubled_the_check_fails() {
+    // The same insertion read with μ 0.4 in the theory while the model has 0.2: the sliding load
+    // is then far from the line the theory draws.
+    let (sliding, _) = ratios(&insert(0.2, 0.4, 0.03));
+    let at = median(sliding);
+    eprintln!("μ 0.2 read as 0.4: the sliding load at {at:.3} of the line");
+    assert!((at - 1.0).abs() > 0.15, "{at}");
+}
+
+/// Why the check runs in the cell and not on the contact rig (`cdsim::physics::rig`, the peg free
+/// under a known wrench), pinned so that a fix is noticed: the scenario's peg, free in the bore
+/// 20 mm deep and pushed sideways at its tip with 10 N, should come to rest in two-point contact
+/// with a penetration of micrometres (as it does pushed axially onto the bottom: 2 µm at 10 N).
+/// Instead it sinks into the wall, faster the lighter it is, and is thrown out of the hole when
+/// friction is off; with 1, 4 or 16 solver iterations, 1 or 8 PGS iterations, 0–4 stabilisation
+/// iterations, clustering on, warm start off, 30 Hz contacts, 8 segments, a chamfer, in metres,
+/// as a capsule, and as a free rigid body or a multibody link alike. Contacts report their depth
+/// right all along (−0.2 mm at 20 ms, −0.84 mm at 100 ms): it is the solver that does not push
+/// back; the creep slows with the contacts' stiffness (about 7× at 1000 Hz) and with the peg's
+/// mass. The arm-held peg of the cell (kilograms of links behind it, joint springs) holds on the
+/// same walls.
 #[test]
 fn a_free_peg_pushed_sideways_in_the_bore_sinks_into_the_wall() {
     let s = scenario(0.4, 0.0004);

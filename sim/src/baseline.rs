@@ -456,7 +456,10 @@ pub fn compare_modes(
                 scenario.spec.name,
                 100.0 * r.e_k_final,
                 if p.success { "yes" } else { "no" },
-                p.jam_time_s.map_or("no".into(), |t| format!("at {t:.3} s")),
+                p.jam_time_s.map_or("no".into(), |t| format!(
+                    "{} at {t:.3} s",
+                    if p.wedged { "wedged" } else { "yes" }
+                )),
                 p.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
                 p.peak_lateral_force_n,
                 p.peak_axial_force_n

@@ -40,6 +40,10 @@ pub enum EventKind {
     Jam {
         /// Depth of the tip below the mouth (m).
         depth_m: f64,
+        /// Whitney's wedging condition holds: stalled at a depth below μ·d (friction times the
+        /// peg's diameter), where two-point contact forces can balance each other inside both
+        /// friction cones and hold the peg whatever the push (tests/two_point_contact.rs).
+        wedged: bool,
     },
 }
 
@@ -58,8 +62,13 @@ impl Event {
             EventKind::InsertionComplete { depth_m } => {
                 format!("insertion complete: depth {:.2} mm", 1e3 * depth_m)
             }
-            EventKind::Jam { depth_m } => format!(
-                "jammed at depth {:.2} mm: the tip advanced < {:.2} mm in {:.0} ms while pushing",
+            EventKind::Jam { depth_m, wedged } => format!(
+                "{} at depth {:.2} mm: the tip advanced < {:.2} mm in {:.0} ms while pushing",
+                if wedged {
+                    "wedged (jammed below μ·d)"
+                } else {
+                    "jammed"
+                },
                 1e3 * depth_m,
                 1e3 * JAM_PROGRESS_M,
                 1e3 * JAM_WINDOW_S
@@ -83,6 +92,8 @@ pub struct InsertionEvents {
     t_obj_hole: nalgebra::Isometry3<f64>,
     hole_radius: f64,
     hole_depth: f64,
+    /// μ·d: a jam shallower than this is a wedge.
+    wedge_depth: f64,
     trajectory: InsertionTrajectory,
     /// Hole axis in Σ_obj (the physical hole's).
     axis_obj: Vector3<f64>,
@@ -105,6 +116,7 @@ impl InsertionEvents {
             t_obj_hole,
             hole_radius: hole_radius(&s.peg, &s.hole),
             hole_depth: s.hole.depth,
+            wedge_depth: s.physics.friction * s.peg.diameter,
             trajectory: *trajectory,
             axis_obj: t_obj_hole.rotation * scenario.hole_axis(),
             depths: VecDeque::with_capacity(window + 1),
@@ -169,7 +181,10 @@ impl InsertionEvents {
             self.jam_seen = true;
             out.push(Event {
                 t,
-                kind: EventKind::Jam { depth_m: tip.depth },
+                kind: EventKind::Jam {
+                    depth_m: tip.depth,
+                    wedged: tip.depth < self.wedge_depth,
+                },
             });
         }
         if !self.contact_seen && sample.contact.as_ref().is_some_and(|c| c.in_contact()) {

@@ -182,7 +182,7 @@ impl fmt::Display for Summary {
             if let (true, Some(t), Some(d)) = (p.jammed, p.jam_time_s, p.jam_depth_m) {
                 row(
                     f,
-                    "jammed",
+                    if p.wedged { "wedged" } else { "jammed" },
                     format!("at t = {t:.3} s, depth {:.2} mm", 1e3 * d),
                 )?;
             }

@@ -29,6 +29,9 @@ pub struct InsertionSummary {
     /// When it first jammed (s), and the tip's depth then (m).
     pub jam_time_s: Option<f64>,
     pub jam_depth_m: Option<f64>,
+    /// The jam was below μ·d, where Whitney's wedging condition holds (see
+    /// [`crate::events::EventKind::Jam`]).
+    pub wedged: bool,
     /// Largest total contact force on the peg (N), on its 10 ms moving average (as the other
     /// peaks below).
     pub peak_contact_force_n: f64,
@@ -156,8 +159,9 @@ impl Observer for InsertionMetrics {
                     s.time_to_insert_s = Some(e.t);
                 }
                 EventKind::FirstContact => s.first_contact_s = Some(e.t),
-                EventKind::Jam { depth_m } => {
+                EventKind::Jam { depth_m, wedged } => {
                     s.jammed = true;
+                    s.wedged = wedged;
                     s.jam_time_s = Some(e.t);
                     s.jam_depth_m = Some(depth_m);
                 }

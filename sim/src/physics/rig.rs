@@ -1,7 +1,8 @@
 //! A contact rig: the scenario's peg as a free rigid body in its block's hole, driven by a wrench
 //! applied at the tip, with the same shapes, units, friction and contact settings as the cell.
-//! It isolates the contact mechanics from the arms, so they can be checked against quasi-static
-//! theory where the applied forces must be known exactly (Whitney's two-point contact).
+//! It isolates the contact mechanics from the arms. Built for Whitney's two-point check, it does
+//! not serve it: rapier does not hold this light free body on a wall under a sustained load (it
+//! sinks in; `tests/two_point_contact.rs` pins it), so that check runs in the cell.
 //!
 //! Frames: Σ_hole is the rig's world frame — the hole opens towards +z at its origin (the mouth)
 //! and runs along −z; the block is fixed. Σ_T is the peg's tip frame as in the cell: origin at the
