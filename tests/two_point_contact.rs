@@ -79,10 +79,10 @@ struct Insertion {
 }
 
 /// The cell's insertion with the peg started `tilt` off the hole axis (no offset, no hole error,
-/// sharp mouth, fixed stiffness, friction `mu`); the theory's friction is `mu_theory` (`mu` but
-/// for the test that the check can fail).
-fn insert(mu: f64, mu_theory: f64, tilt: f64) -> Insertion {
-    let mut s = scenario(mu, 0.0004);
+/// sharp mouth, fixed stiffness, friction `mu`, diametral `clearance`); the theory's friction is
+/// `mu_theory` (`mu` but for the test that the check can fail).
+fn insert(mu: f64, mu_theory: f64, tilt: f64, clearance: f64) -> Insertion {
+    let mut s = scenario(mu, clearance);
     s.spec.task.hole_position_error = [0.0; 2];
     s.spec.task.misalignment_offset = [0.0; 2];
     s.spec.task.misalignment_tilt = [0.0, tilt];
@@ -152,16 +152,26 @@ fn ratios(ins: &Insertion) -> (Vec<f64>, Vec<f64>) {
 #[test]
 fn in_two_point_contact_the_load_sits_on_whitneys_line_while_sliding_and_beyond_it_when_jammed() {
     let mut wedges = 0;
+    // μ and the tilt (which sets the moment the arm applies) over a grid at the shipped 0.4 mm
+    // clearance, and the clearance ratio (0.2 and 0.8 mm) at μ 0.4, 30 mrad.
+    let mut cases = Vec::new();
     for mu in [0.2, 0.4, 0.6] {
         for tilt in [0.02, 0.03, 0.05] {
-            let ins = insert(mu, mu, tilt);
+            cases.push((mu, tilt, 0.0004));
+        }
+    }
+    cases.extend([(0.4, 0.03, 0.0002), (0.4, 0.03, 0.0008)]);
+    {
+        for (mu, tilt, clearance) in cases {
+            let ins = insert(mu, mu, tilt, clearance);
             let (sliding, stalled) = ratios(&ins);
             let d = 0.02;
             let wedge = ins.jam_depth.is_some_and(|l| l < mu * d);
             let beyond =
                 stalled.iter().filter(|r| **r >= 0.9).count() as f64 / stalled.len() as f64;
             eprintln!(
-                "μ {mu}, tilt {tilt}: jammed {} at {:.2} mm (μd {:.0} mm), {} sliding two-point ticks, m/line median {:.3}; {} stalled, {:.1} % at ≥ 0.9 of the line",
+                "μ {mu}, tilt {tilt}, clearance {:.1} mm: jammed {} at {:.2} mm (μd {:.0} mm), {} sliding two-point ticks, m/line median {:.3}; {} stalled, {:.1} % at ≥ 0.9 of the line",
+                1e3 * clearance,
                 ins.jammed,
                 1e3 * ins.jam_depth.unwrap_or(f64::NAN),
                 1e3 * mu * d,
@@ -198,15 +208,17 @@ fn in_two_point_contact_the_load_sits_on_whitneys_line_while_sliding_and_beyond_
             }
         }
     }
-    // μ 0.6 at 50 mrad stalls 8.8 mm deep, below μd = 12 mm: the one wedge of the nine.
-    assert_eq!(wedges, 1);
+    // Two stall below μd: μ 0.6 at 50 mrad (8.8 mm < 12 mm) and, at μ 0.4 and 30 mrad, the 0.2 mm
+    // clearance (7.7 mm < 8 mm: a tighter hole reaches two-point contact shallower at a tilt,
+    // which is how the clearance ratio enters Whitney's wedging condition).
+    assert_eq!(wedges, 2);
 }
 
 #[test]
 fn with_the_friction_of_the_theory_doubled_the_check_fails() {
     // The same insertion read with μ 0.4 in the theory while the model has 0.2: the sliding load
     // is then far from the line the theory draws.
-    let (sliding, _) = ratios(&insert(0.2, 0.4, 0.03));
+    let (sliding, _) = ratios(&insert(0.2, 0.4, 0.03, 0.0004));
     let at = median(sliding);
     eprintln!("μ 0.2 read as 0.4: the sliding load at {at:.3} of the line");
     assert!((at - 1.0).abs() > 0.15, "{at}");
