@@ -4,6 +4,10 @@
 //! History (median of criterion's estimate, 2-core CI-class x86_64 VM,
 //! `cargo bench --bench controller_tick -- --warm-up-time 1 --measurement-time 3`):
 //! - 2026-12-13, first version: cds_cms 28.5 µs, cms_only 28.9 µs, fixed 17.4 µs.
+//! - 2026-12-16, null space from a Householder QR of [J₁; J_R]ᵀ instead of the eigenvectors of
+//!   the 14×14 JᵀJ (11.7 → 3.1 µs of the tick), the measured pose by forward kinematics alone:
+//!   cds_cms 15.7 µs, cms_only 14.3 µs, fixed 7.9 µs. A basis of the same subspace: hole_z's
+//!   summary moved by ≤ 1e-8 relative in e_K, k_cms and joint excursion; `cdsim check` passes.
 
 use cdsim::run::Run;
 use cdsim_controller::Matrix6;

@@ -418,9 +418,10 @@ impl CdsController {
             }
         }
 
-        let measured = self.cell.state(&input.q_measured);
+        // Forward kinematics only: the measured pose needs no Jacobians.
+        let (obj, tool) = self.cell.frames(&input.q_measured);
         let measured_relative_error =
-            task_priority::relative_pose_error(&input.relative.pose, &measured.t_obj_tool);
+            task_priority::relative_pose_error(&input.relative.pose, &(obj.inverse() * tool));
         Ok(ControlOutput {
             q_cmd: self.q_ref,
             qdot_cmd: qdot,

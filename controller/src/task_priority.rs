@@ -7,7 +7,7 @@
 //! along an orthonormal basis of the null space of the stacked task Jacobian [J₁; J_R] (the
 //! subspace C of Eq. 12, dimension 14 − 9 = 5), which disturbs neither task exactly.
 
-use nalgebra::{SMatrix, SymmetricEigen, Vector3};
+use nalgebra::{SMatrix, Vector3};
 
 use crate::cds::{NULL_DIM, NullBasis};
 use crate::{ARM_DOF, CELL_DOF, CellMatrix, CellVector, DualArmState, Vector6};
@@ -79,27 +79,25 @@ pub fn prioritized_velocity(
     }
 }
 
-/// Orthonormal basis of the 5 weakest directions of a 9×14 Jacobian, its numerical rank and the
-/// condition number of its 9 strongest. Uses the symmetric eigen-decomposition of JᵀJ (no heap).
+/// Orthonormal basis of the null space of a 9×14 Jacobian J: the last 5 columns of the full Q of
+/// the Householder QR Jᵀ = QR. Also J's numerical rank and a lower bound of its condition number
+/// σ_max/σ_min over the 9 task directions, both from R's diagonal (Jᵀ's singular values are R's;
+/// for a triangular R, σ_max ≥ max |R_ii| and σ_min ≤ min |R_ii|, and J loses rank exactly when
+/// some R_ii vanishes). No heap.
+///
+/// (A symmetric eigendecomposition of the 14×14 JᵀJ gives a basis of the same subspace at 8× the
+/// cost, 40 % of a controller tick; the controller depends on the basis only through the column
+/// scaling of the stiffness least squares: `benches/controller_tick.rs` has the figures.)
 pub fn null_space(j: &TaskJacobian) -> (NullBasis, usize, f64) {
-    let jtj = j.transpose() * j;
-    let eig = SymmetricEigen::new(jtj);
-    let mut order: [usize; CELL_DOF] = std::array::from_fn(|i| i);
-    order.sort_unstable_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let mut basis = NullBasis::zeros();
-    for (c, &i) in order.iter().take(NULL_DIM).enumerate() {
-        basis.set_column(c, &eig.eigenvectors.column(i));
-    }
-    let max = eig.eigenvalues[order[CELL_DOF - 1]].max(0.0);
-    let weakest_task = eig.eigenvalues[order[NULL_DIM]].max(0.0);
-    let tol = max * 1e-12;
-    let rank = order.iter().filter(|&&i| eig.eigenvalues[i] > tol).count();
-    let condition = if weakest_task > 0.0 {
-        (max / weakest_task).sqrt()
-    } else {
-        f64::INFINITY
-    };
-    (basis, rank.min(9), condition)
+    let qr = j.transpose().qr();
+    let mut q_t = CellMatrix::identity();
+    qr.q_tr_mul(&mut q_t);
+    let basis: NullBasis = q_t.fixed_rows::<NULL_DIM>(9).transpose();
+    let diag = qr.r().diagonal().abs();
+    let (max, min) = (diag.max(), diag.min());
+    let rank = diag.iter().filter(|&&v| v > max * 1e-6).count();
+    let condition = if min > 0.0 { max / min } else { f64::INFINITY };
+    (basis, rank, condition)
 }
 
 /// Twist error of a relative pose, `[p_des − p; log(R_des Rᵀ)]`, both in Σ_obj (the CLIK feedback
