@@ -1,14 +1,11 @@
 //! The rapier cell against the controller's own model: the same kinematics, gravity compensated,
 //! the stiffness Eq. 3 claims, the contact force the springs predict, and the insertion itself.
 
-use cdsim::observer::Tick;
 use cdsim::physics::world::CellWorld;
 use cdsim::physics::{self, PhysicsPlant};
-use cdsim::plant::{ContactReading, Sample};
+use cdsim::plant::ContactReading;
 use cdsim::run::Run;
 use cdsim::spec::PegTip;
-use cdsim_controller::controller::{ControlOutput, Mode};
-use cdsim_controller::stiffness::cartesian_stiffness;
 use nalgebra::Vector3;
 
 fn world(name: &str) -> (cdsim::Scenario, CellWorld) {
@@ -69,42 +66,14 @@ fn probed_stiffness_matches_eq3_within_5_percent() {
     }
 }
 
-/// Commands the tip 3 mm below the bottom of the hole, aligned, with constant K_J: at rest the
-/// F/T force on the peg must be K_c Δx (Δx = simulated − commanded relative pose, all six
-/// components: a flat end face also takes a moment), pushing the peg out of the hole (+axis).
+/// The tip commanded 3 mm below the bottom of the hole, aligned, constant K_J: at rest the F/T
+/// force on the peg must be K_c Δx (`physics::probe::pressed_on_the_bottom`), pushing the peg out
+/// of the hole (+axis).
 fn pressed_on_the_bottom(tip: PegTip) {
     let mut s = cdsim_suite::load("hole_z");
     s.spec.peg.tip = tip;
-    s.spec.task.depth = s.spec.hole.depth + 0.003;
-    s.spec.task.misalignment_offset = [0.0; 2];
-    s.spec.task.misalignment_tilt = [0.0; 2];
-    s.spec.task.duration = 8.0;
-    let mut run = Run::new(&s, Some(Mode::Fixed)).unwrap();
-    let cell = run.controller.cell().clone();
-    let k = run.controller.k_joint();
-    let mut measured = Vector3::zeros();
-    let mut predicted = Vector3::zeros();
-    let mut n = 0.0;
-    let steps = run.steps;
-    let mut p = plant(&run);
-    let mut last_200 = |tick: &Tick, out: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
-        if tick.step + 200 < steps {
-            return Ok(());
-        }
-        let sim_rel = sample.t_world_obj.inverse() * sample.t_world_tool;
-        let cmd = cell.state(&out.q_cmd);
-        let dp = sim_rel.translation.vector - cmd.t_obj_tool.translation.vector;
-        let dr = (sim_rel.rotation * cmd.t_obj_tool.rotation.inverse()).scaled_axis();
-        let dx = nalgebra::Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
-        let k_c = cartesian_stiffness(&cmd.j_rel, &k, None).unwrap();
-        predicted += (k_c * dx).fixed_rows::<3>(0).into_owned();
-        measured += sim_rel.rotation * sample.contact.as_ref().unwrap().wrench.force;
-        n += 1.0;
-        Ok(())
-    };
-    let summary = run.execute(&mut p, &mut [&mut last_200]);
-    assert!(summary.error.is_none(), "{:?}", summary.error);
-    let (measured, predicted) = (measured / n, predicted / n);
+    let r = physics::probe::pressed_on_the_bottom(&s).unwrap();
+    let (measured, predicted) = (Vector3::from(r.measured_n), Vector3::from(r.predicted_n));
     eprintln!("{tip:?} tip at rest: F/T {measured:?} N, K_c Δx {predicted:?} N");
     assert!(
         measured.z > 3.0,

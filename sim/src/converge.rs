@@ -2,8 +2,9 @@
 //! varied at a time around the scenario's own (physics substeps per tick, contact prediction
 //! distance, contact stiffness), every run in the physics with the scenario's mode, and each
 //! metric is compared with the finest value of that setting (most substeps, largest prediction
-//! distance, stiffest contacts), the closest the engine gets to converged. The defaults are
-//! chosen from this table (README, "the physics").
+//! distance, stiffest contacts), the closest the engine gets to converged; each row also carries
+//! the two physical checks of Eq. 3 at that setting (probe-stiffness, and the F/T at rest against
+//! K_c·Δx). The defaults are chosen from this table (README, "the physics").
 
 use std::io::Write;
 use std::time::Instant;
@@ -12,6 +13,7 @@ use serde::Serialize;
 
 use crate::baseline::run_physics;
 use crate::error::{Error, Result};
+use crate::physics::probe;
 use crate::scenario::Scenario;
 
 /// A setting of `[physics]` the study varies.
@@ -78,6 +80,11 @@ pub struct Row {
     pub time_to_insert_s: Option<f64>,
     /// Largest relative difference of the four forces and the impulse from the finest value.
     pub max_force_deviation: f64,
+    /// `cdsim probe-stiffness`'s ‖K_meas − K_c‖_F / ‖K_c‖_F at the start.
+    pub probe_error: f64,
+    /// The F/T force at rest on the hole's bottom against K_c·Δx, relative
+    /// ([`crate::physics::probe::pressed_on_the_bottom`]).
+    pub pressed_error: f64,
     /// Wall-clock time of the run, s.
     pub wall_time_s: f64,
 }
@@ -103,7 +110,7 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
     };
     writeln!(
         out,
-        "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|"
+        "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | probe-stiffness error | F/T vs K_c·Δx | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     .map_err(io)?;
     let mode = scenario.spec.controller.mode;
@@ -119,7 +126,10 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
             })?;
             let t0 = Instant::now();
             let summary = run_physics(&s, mode)?;
+            let wall_time_s = t0.elapsed().as_secs_f64();
             let p = summary.physics.clone().unwrap_or_default();
+            let probe_error = probe::probe_stiffness(&s, 0.0, &Default::default())?.relative_error;
+            let pressed_error = probe::pressed_on_the_bottom(&s)?.relative_error;
             axis.push(Row {
                 knob: *knob,
                 value: v,
@@ -131,7 +141,9 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
                 contact_impulse_ns: p.contact_impulse_ns,
                 time_to_insert_s: p.time_to_insert_s,
                 max_force_deviation: f64::NAN,
-                wall_time_s: t0.elapsed().as_secs_f64(),
+                probe_error,
+                pressed_error,
+                wall_time_s,
             });
         }
         let finest = axis.last().map(Row::forces).unwrap_or_default();
@@ -144,7 +156,7 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
                 .fold(0.0, f64::max);
             writeln!(
                 out,
-                "| `{}` | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.1} % | {:.1} |",
+                "| `{}` | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.1} % | {:.2} % | {:.2} % | {:.1} |",
                 knob.field(),
                 r.value,
                 if r.success { "yes" } else { "no" },
@@ -155,6 +167,8 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
                 r.contact_impulse_ns,
                 r.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
                 100.0 * r.max_force_deviation,
+                100.0 * r.probe_error,
+                100.0 * r.pressed_error,
                 r.wall_time_s
             )
             .map_err(io)?;

@@ -478,4 +478,13 @@ fn converge_tabulates_each_setting_against_its_finest_value() {
     let coarse = rows[0]["max_force_deviation"].as_f64().unwrap();
     assert!(coarse > 0.0 && coarse < 1.0, "2 vs 4 substeps: {coarse}");
     assert!(rows.iter().all(|r| r["success"] == true), "{rows:?}");
+    // Each row carries the two physical checks of Eq. 3 at its setting.
+    for r in &rows {
+        let (probe, pressed) = (
+            r["probe_error"].as_f64().unwrap(),
+            r["pressed_error"].as_f64().unwrap(),
+        );
+        assert!(probe > 0.0 && probe < 0.05, "{r:?}");
+        assert!(pressed > 0.0 && pressed < 0.1, "{r:?}");
+    }
 }

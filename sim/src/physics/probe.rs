@@ -202,3 +202,67 @@ impl std::fmt::Display for ProbeResult {
         )
     }
 }
+
+/// [`pressed_on_the_bottom`]'s result: the F/T force at rest against what the springs predict
+/// (N, in Σ_obj).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct PressedCheck {
+    pub measured_n: [f64; 3],
+    pub predicted_n: [f64; 3],
+    /// |measured − predicted| / |predicted|.
+    pub relative_error: f64,
+}
+
+/// The F/T sensor against Eq. 3 in contact: the scenario's tip commanded 3 mm below the hole's
+/// bottom, aligned, with its start K_J held (`fixed`), run for its duration; over the last 200
+/// ticks the F/T force on the peg is averaged and compared with K_c Δx (Δx = simulated −
+/// commanded relative pose, all six components: a flat end face also takes a moment).
+pub fn pressed_on_the_bottom(scenario: &Scenario) -> Result<PressedCheck> {
+    use crate::observer::Tick;
+    use crate::plant::{Plant, Sample};
+    use cdsim_controller::controller::{ControlOutput, Mode};
+
+    let mut s = scenario.clone();
+    s.spec.task.depth = s.spec.hole.depth + 0.003;
+    s.spec.task.misalignment_offset = [0.0; 2];
+    s.spec.task.misalignment_tilt = [0.0; 2];
+    let mut run = Run::new(&s, Some(Mode::Fixed))?;
+    let cell = run.controller.cell().clone();
+    let k = run.controller.k_joint();
+    let (mut measured, mut predicted, mut n) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+    let steps = run.steps;
+    let mut plant = super::PhysicsPlant::new(&run.scenario, &cell, run.controller.q_ref())?;
+    let mut last_200 = |tick: &Tick, out: &ControlOutput, sample: &Sample| -> Result<()> {
+        if tick.step + 200 < steps {
+            return Ok(());
+        }
+        let sim_rel = sample.t_world_obj.inverse() * sample.t_world_tool;
+        let cmd = cell.state(&out.q_cmd);
+        let dp = sim_rel.translation.vector - cmd.t_obj_tool.translation.vector;
+        let dr = (sim_rel.rotation * cmd.t_obj_tool.rotation.inverse()).scaled_axis();
+        let dx = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
+        let k_c = cartesian_stiffness(&cmd.j_rel, &k, None).map_err(|cause| Error::Controller {
+            what: "K_c while pressed".into(),
+            cause,
+        })?;
+        predicted += (k_c * dx).fixed_rows::<3>(0).into_owned();
+        if let Some(c) = &sample.contact {
+            measured += sim_rel.rotation * c.wrench.force;
+        }
+        n += 1.0;
+        Ok(())
+    };
+    let summary = run.execute(&mut plant as &mut dyn Plant, &mut [&mut last_200]);
+    if let Some(e) = summary.error {
+        return Err(Error::Request {
+            path: scenario.path.clone(),
+            message: format!("the pressed-on-the-bottom run stopped early: {e}"),
+        });
+    }
+    let (measured, predicted) = (measured / n, predicted / n);
+    Ok(PressedCheck {
+        measured_n: measured.into(),
+        predicted_n: predicted.into(),
+        relative_error: (measured - predicted).norm() / predicted.norm(),
+    })
+}
