@@ -206,7 +206,14 @@ fn only_the_plant_builder_and_the_physics_name_the_physics_plant() {
     let edges = graph(&src);
     let users: Vec<&str> = edges
         .iter()
-        .filter(|(m, to)| !m.starts_with("physics") && to.iter().any(|t| t.starts_with("physics")))
+        // `physics::probe` (the physical checks of Eq. 3) is a measurement API that other
+        // commands (converge) use; the plant and the world stay behind `plants`.
+        .filter(|(m, to)| {
+            !m.starts_with("physics")
+                && to
+                    .iter()
+                    .any(|t| t.starts_with("physics") && !t.starts_with("physics::probe"))
+        })
         .map(|(m, _)| name(m))
         .collect();
     assert_eq!(users, ["plants"], "modules that know the physics plant");
