@@ -8,6 +8,9 @@
 //!   the 14×14 JᵀJ (11.7 → 3.1 µs of the tick), the measured pose by forward kinematics alone:
 //!   cds_cms 15.7 µs, cms_only 14.3 µs, fixed 7.9 µs. A basis of the same subspace: hole_z's
 //!   summary moved by ≤ 1e-8 relative in e_K, k_cms and joint excursion; `cdsim check` passes.
+//! - 2026-12-16, `cms_only` no longer builds the 5 γ columns of J_y it discards (its summaries
+//!   bit-identical): two runs, cds_cms 17.2 / 18.1 µs, cms_only 15.5 / 14.5 µs, fixed 7.7 / 8.6 µs
+//!   (this VM ran ~10 % slower than an hour before; compare within a run).
 
 use cdsim::run::Run;
 use cdsim_controller::Matrix6;

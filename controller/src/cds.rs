@@ -66,6 +66,8 @@ pub fn stiffness_rate_from_joint_stiffness(
 
 /// Eq. 9: J_y = [J_γ J_Kcms], the Jacobian of vec(K_c) w.r.t. the null-space velocities along
 /// `basis`'s columns and the two common mode stiffnesses (`scales_a`, `scales_b` = ∂K_J/∂k_cms,i).
+/// Columns with `active[i] == false` are left zero (`cms_only` needs no γ columns: a third of
+/// its tick went into them).
 pub fn stiffness_jacobian(
     k_c: &Matrix6,
     j_rel: &RelativeJacobian,
@@ -73,15 +75,20 @@ pub fn stiffness_jacobian(
     k_joint: &CellVector,
     basis: &NullBasis,
     scales: [&CellVector; 2],
+    active: &[bool; Y_DIM],
 ) -> StiffnessJacobian {
     let mut j_y = StiffnessJacobian::zeros();
-    for i in 0..NULL_DIM {
+    for i in (0..NULL_DIM).filter(|&i| active[i]) {
         let n_i: CellVector = basis.column(i).into_owned();
         let rate = jacobian_rate(dj_rel, &n_i);
         let col: SymVec = sym_vec(&stiffness_rate_from_motion(k_c, j_rel, &rate, k_joint));
         j_y.set_column(i, &col);
     }
-    for (i, s) in scales.iter().enumerate() {
+    for (i, s) in scales
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| active[NULL_DIM + i])
+    {
         let col = sym_vec(&stiffness_rate_from_joint_stiffness(k_c, j_rel, k_joint, s));
         j_y.set_column(NULL_DIM + i, &col);
     }

@@ -361,6 +361,10 @@ impl CdsController {
         let mut ydot = nalgebra::SVector::<f64, Y_DIM>::zeros();
         let mut stiffness_condition = f64::NAN;
         if cfg.mode != Mode::Fixed {
+            let mut active = [true; Y_DIM];
+            if cfg.mode == Mode::CmsOnly {
+                active[..NULL_DIM].fill(false);
+            }
             let dj = self.cell.relative_jacobian_derivatives(&state);
             let scales = [self.cms.scales_of(0), self.cms.scales_of(1)];
             let j_y = cds::stiffness_jacobian(
@@ -370,6 +374,7 @@ impl CdsController {
                 &k_joint,
                 &tasks.null_basis,
                 [&scales[0], &scales[1]],
+                &active,
             );
             let rhs = cds::stiffness_update_target(
                 &input.k_desired_rate,
@@ -380,10 +385,6 @@ impl CdsController {
                 &e_s,
                 cfg.k_ps,
             );
-            let mut active = [true; Y_DIM];
-            if cfg.mode == Mode::CmsOnly {
-                active[..NULL_DIM].fill(false);
-            }
             let (y, cond) = cds::stiffness_update(&j_y, &rhs, &active, cfg.stiffness_damping);
             ydot = y;
             stiffness_condition = cond;

@@ -28,7 +28,15 @@ fn stiffness_jacobian_matches_finite_differences_of_vec_kc() {
         let tasks = prioritized_velocity(&s, &Vector3::zeros(), &Default::default(), 1e-9);
         let dj = cell.relative_jacobian_derivatives(&s);
         let (sa, sb) = (cms.scales_of(0), cms.scales_of(1));
-        let j_y = stiffness_jacobian(&k_c, &s.j_rel, &dj, &k_joint, &tasks.null_basis, [&sa, &sb]);
+        let j_y = stiffness_jacobian(
+            &k_c,
+            &s.j_rel,
+            &dj,
+            &k_joint,
+            &tasks.null_basis,
+            [&sa, &sb],
+            &[true; Y_DIM],
+        );
         let vec_kc = |q: &CellVector, k: &[f64; 2]| -> SymVec {
             let s = cell.state(q);
             sym_vec(&cartesian_stiffness(&s.j_rel, &cms.joint_stiffness(k), None).unwrap())
