@@ -1,5 +1,7 @@
-//! The physics: one control tick of the world in contact, and whole closed-loop seconds with and
-//! without the Rerun recorder (its overhead must stay ≤ 20 % at the default 100 Hz).
+//! The physics: one control tick of the world free and in contact, and whole closed-loop seconds
+//! with and without the Rerun recorder at the default 100 Hz (it was ≤ 20 % of the run until the
+//! physics got 4× faster; its own cost, ~65 ms per 4 s including a blocking flush every simulated
+//! second, is what to watch).
 //!
 //! History (median, 2-core CI-class x86_64 VM,
 //! `cargo bench --bench closed_loop -- --warm-up-time 1 --measurement-time 10`):
