@@ -31,9 +31,10 @@ pub struct Calibration {
 
 impl Calibration {
     /// Measured with `cdsim run --no-record` on the CI machine class (release build, one run
-    /// at a time): hole_z (4 substeps at 1 kHz, 8 s) with 8, 32 and 128 hole segments (25, 97 and
-    /// 385 block colliders: 3.24, 5.97 and 24.4 s), a least-squares line through the three, and
-    /// `--kinematic` for the tick alone (0.30 s). The line is within 25 % of each point.
+    /// at a time): hole_z (then 4 substeps at 1 kHz and 2 mm prediction distance, 8 s) with 8,
+    /// 32 and 128 hole segments (25, 97 and 385 block colliders: 3.24, 5.97 and 24.4 s), a
+    /// least-squares line through the three, and `--kinematic` for the tick alone (0.30 s). The
+    /// line is within 25 % of each point; at today's 0.5 mm it overestimates by about 30 %.
     pub const MEASURED: Calibration = Calibration {
         per_tick_s: 37e-6,
         per_step_s: 23e-6,

@@ -203,7 +203,7 @@ impl Default for TaskSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsSpec {
     /// Physics steps per control tick (each with one solver iteration). 1: the peaks of forces and
-    /// the impulse are within 2.3 % of 16 substeps' (4 substeps: within 4.8 %), `cdsim converge`.
+    /// the impulse are within 1.7 % of 16 substeps' (4 substeps: within 4.3 %), `cdsim converge`.
     pub substeps: usize,
     /// Damping ratio ζ of the joint impedance (the paper's D_i). A negative value is accepted
     /// and is unstable on purpose: it exists to exercise the divergence handling.
@@ -211,7 +211,7 @@ pub struct PhysicsSpec {
     /// Friction coefficient of peg and hole (μ).
     pub friction: f64,
     /// Contact prediction distance, m (rapier's default 2 cm is far too coarse here; 0.5 mm is
-    /// within 0.4 % of 4 mm on every contact metric, `cdsim converge`).
+    /// within 0.8 % of 4 mm on every contact metric, `cdsim converge`).
     pub prediction_distance: f64,
     /// Natural frequency of contact softness, Hz.
     pub contact_frequency_hz: f64,
