@@ -12,7 +12,7 @@ fn features(args: &[&str]) -> BTreeMap<String, BTreeSet<String>> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["tree", "--offline", "--prefix", "none", "-f", "{p} [{f}]"])
+        .args(["tree", "--locked", "--prefix", "none", "-f", "{p} [{f}]"])
         .args(args)
         .output()
         .expect("cargo tree runs");
