@@ -142,27 +142,6 @@ impl ContactRig {
         self.units.pose_si(self.world.bodies[self.body].position())
     }
 
-    /// Linear velocity of the peg's centre of mass in Σ_hole, m/s.
-    pub fn velocity(&self) -> Vector3<f64> {
-        self.units.point_si(self.world.bodies[self.body].linvel())
-    }
-
-    /// The rapier world (its integration parameters, for convergence studies).
-    pub fn world_mut(&mut self) -> &mut PhysicsWorld {
-        &mut self.world
-    }
-
-    /// The peg body's mass (kg) and its principal inertia (kg·m²), for checks.
-    pub fn peg_mass_properties(&self) -> (f64, Vector3<f64>) {
-        let mp = self.world.bodies[self.body].mass_properties().local_mprops;
-        let i = mp.principal_inertia();
-        let u2 = self.units.per_metre * self.units.per_metre;
-        (
-            mp.mass() as f64,
-            Vector3::new(i.x as f64, i.y as f64, i.z as f64) / u2,
-        )
-    }
-
     /// The contacts of the last step (Σ_hole).
     pub fn contacts(&self) -> &[ContactPoint] {
         &self.points
