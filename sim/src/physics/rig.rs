@@ -17,6 +17,7 @@ use rapier3d::prelude::{
 use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
 use super::units::Units;
+use super::world::empty_world;
 use crate::plant::ContactPoint;
 use crate::scenario::Scenario;
 
@@ -37,18 +38,8 @@ impl ContactRig {
         let units = Units {
             per_metre: s.physics.length_unit,
         };
-        let mut world = PhysicsWorld::new();
+        let mut world = empty_world(&s.physics, &units);
         world.gravity = units.gravity(0.0);
-        let ip = &mut world.integration_parameters;
-        ip.length_unit = s.physics.length_unit as Real;
-        ip.num_solver_iterations = 1;
-        ip.contact_recycling = false;
-        ip.contact_clustering = false;
-        ip.normalized_prediction_distance = s.physics.prediction_distance as Real;
-        ip.contact_softness.natural_frequency = s.physics.contact_frequency_hz as Real;
-        ip.contact_softness.damping_ratio = s.physics.contact_damping_ratio as Real;
-        ip.static_contact_softness.natural_frequency = 2.0 * s.physics.contact_frequency_hz as Real;
-        ip.static_contact_softness.damping_ratio = s.physics.contact_damping_ratio as Real;
         let block = world.bodies.insert(RigidBodyBuilder::fixed());
         for c in hole_colliders(
             &units,

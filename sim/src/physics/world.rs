@@ -36,6 +36,25 @@ pub struct CellWorld {
     source: PathBuf,
 }
 
+/// An empty rapier world with the integration and contact settings of `spec` in `units`: what
+/// the cell and the contact rig share.
+pub fn empty_world(spec: &PhysicsSpec, units: &Units) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    let ip = &mut world.integration_parameters;
+    // The "normalized" lengths below are in metres: rapier multiplies them by this.
+    ip.length_unit = units.per_metre as Real;
+    ip.num_solver_iterations = 1;
+    // Recycled contacts go stale: the peg sticks at the mouth (README, convergence).
+    ip.contact_recycling = false;
+    ip.contact_clustering = false;
+    ip.normalized_prediction_distance = spec.prediction_distance as Real;
+    ip.contact_softness.natural_frequency = spec.contact_frequency_hz as Real;
+    ip.contact_softness.damping_ratio = spec.contact_damping_ratio as Real;
+    ip.static_contact_softness.natural_frequency = 2.0 * spec.contact_frequency_hz as Real;
+    ip.static_contact_softness.damping_ratio = spec.contact_damping_ratio as Real;
+    world
+}
+
 impl CellWorld {
     /// Builds the world of `scenario`: both arms of `cell` at `q0`, the block on arm A's flange,
     /// the peg on arm B's.
@@ -46,19 +65,8 @@ impl CellWorld {
         let units = Units {
             per_metre: spec.length_unit,
         };
-        let mut world = PhysicsWorld::new();
+        let mut world = empty_world(spec, &units);
         world.gravity = units.gravity(9.81);
-        let ip = &mut world.integration_parameters;
-        // The "normalized" lengths below are in metres: rapier multiplies them by this.
-        ip.length_unit = spec.length_unit as Real;
-        ip.num_solver_iterations = 1;
-        ip.contact_recycling = false;
-        ip.contact_clustering = false;
-        ip.normalized_prediction_distance = spec.prediction_distance as Real;
-        ip.contact_softness.natural_frequency = spec.contact_frequency_hz as Real;
-        ip.contact_softness.damping_ratio = spec.contact_damping_ratio as Real;
-        ip.static_contact_softness.natural_frequency = 2.0 * spec.contact_frequency_hz as Real;
-        ip.static_contact_softness.damping_ratio = spec.contact_damping_ratio as Real;
 
         let qa: Vec<f64> = q0.iter().take(ARM_DOF).copied().collect();
         let qb: Vec<f64> = q0.iter().skip(ARM_DOF).copied().collect();
