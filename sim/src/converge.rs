@@ -125,9 +125,8 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
                 cause,
             })?;
             let t0 = Instant::now();
-            let summary = run_physics(&s, mode)?;
+            let p = run_physics(&s, mode)?.physics.unwrap_or_default();
             let wall_time_s = t0.elapsed().as_secs_f64();
-            let p = summary.physics.clone().unwrap_or_default();
             let probe_error = probe::probe_stiffness(&s, 0.0, &Default::default())?.relative_error;
             let pressed_error = probe::pressed_on_the_bottom(&s)?.relative_error;
             axis.push(Row {
