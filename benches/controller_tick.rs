@@ -11,6 +11,13 @@
 //! - 2026-12-16, `cms_only` no longer builds the 5 γ columns of J_y it discards (its summaries
 //!   bit-identical): two runs, cds_cms 17.2 / 18.1 µs, cms_only 15.5 / 14.5 µs, fixed 7.7 / 8.6 µs
 //!   (this VM ran ~10 % slower than an hour before; compare within a run).
+//! - 2026-12-16, no eigen-decompositions in the tick (the rcond guard of Eq. 3's inverse is the
+//!   Frobenius one from the Cholesky inverse, the stiffness condition a Cholesky-pivot lower
+//!   bound), J̇_R along each of the 6 directions it is needed in (`RelativeJacobianRate`) instead
+//!   of 14 partials, Ĵ₂ without the 14×14 projector, the null basis by reflecting 5 columns
+//!   instead of 14, P3 as G·diag·Gᵀ: three clean runs cds_cms 9.89 / 9.58 / 10.05 µs, cms_only
+//!   8.5 / 7.3 / 9.6 µs, fixed 4.9 / 5.8 / 5.4 µs (a noisy run: 16.2). hole_x/y/z summaries
+//!   moved ≤ 2e-9 relative outside contact, ≤ 5.5e-4 in hole_y's contact means.
 
 use cdsim::run::Run;
 use cdsim_controller::Matrix6;

@@ -41,10 +41,19 @@ pub fn stiffness_rate_from_motion(
     j_rel_rate: &RelativeJacobian,
     k_joint: &CellVector,
 ) -> Matrix6 {
+    motion_rate(k_c, &compliant_jacobian(j_rel, k_joint), j_rel_rate)
+}
+
+/// J_R K_J⁻¹, shared by every P of Eq. 6.
+fn compliant_jacobian(j_rel: &RelativeJacobian, k_joint: &CellVector) -> RelativeJacobian {
     let mut jk = *j_rel;
     for (i, mut col) in jk.column_iter_mut().enumerate() {
         col /= k_joint[i];
     }
+    jk
+}
+
+fn motion_rate(k_c: &Matrix6, jk: &RelativeJacobian, j_rel_rate: &RelativeJacobian) -> Matrix6 {
     let p = j_rel_rate * jk.transpose();
     -k_c * (p + p.transpose()) * k_c
 }
@@ -66,31 +75,40 @@ pub fn stiffness_rate_from_joint_stiffness(
 
 /// Eq. 9: J_y = [J_γ J_Kcms], the Jacobian of vec(K_c) w.r.t. the null-space velocities along
 /// `basis`'s columns and the two common mode stiffnesses (`scales_a`, `scales_b` = ∂K_J/∂k_cms,i).
-/// Columns with `active[i] == false` are left zero (`cms_only` needs no γ columns: a third of
-/// its tick went into them).
+///
+/// `rate_along(n)` is J̇_R for q̇ = n (Eq. 4's dJ_R/dq [n]): the controller passes
+/// [`crate::dual_arm::RelativeJacobianRate::along`], one directional derivative per
+/// column instead of all 14 partials. Columns with `active[i] == false` are left zero
+/// (`cms_only` needs no γ columns: a third of its tick went into them).
 pub fn stiffness_jacobian(
     k_c: &Matrix6,
     j_rel: &RelativeJacobian,
-    dj_rel: &[RelativeJacobian; CELL_DOF],
+    rate_along: impl Fn(&CellVector) -> RelativeJacobian,
     k_joint: &CellVector,
     basis: &NullBasis,
     scales: [&CellVector; 2],
     active: &[bool; Y_DIM],
 ) -> StiffnessJacobian {
     let mut j_y = StiffnessJacobian::zeros();
+    let jk = compliant_jacobian(j_rel, k_joint);
     for i in (0..NULL_DIM).filter(|&i| active[i]) {
         let n_i: CellVector = basis.column(i).into_owned();
-        let rate = jacobian_rate(dj_rel, &n_i);
-        let col: SymVec = sym_vec(&stiffness_rate_from_motion(k_c, j_rel, &rate, k_joint));
+        let col: SymVec = sym_vec(&motion_rate(k_c, &jk, &rate_along(&n_i)));
         j_y.set_column(i, &col);
     }
+    // P3 of Eq. 6 as G diag(k̇_J/k_J²) Gᵀ with G = K_c J_R shared by both columns: half the
+    // products of `stiffness_rate_from_joint_stiffness`.
+    let g = k_c * j_rel;
     for (i, s) in scales
         .iter()
         .enumerate()
         .filter(|(i, _)| active[NULL_DIM + i])
     {
-        let col = sym_vec(&stiffness_rate_from_joint_stiffness(k_c, j_rel, k_joint, s));
-        j_y.set_column(NULL_DIM + i, &col);
+        let mut gs = g;
+        for (c, mut col) in gs.column_iter_mut().enumerate() {
+            col *= s[c] / (k_joint[c] * k_joint[c]);
+        }
+        j_y.set_column(NULL_DIM + i, &sym_vec(&(gs * g.transpose())));
     }
     j_y
 }
@@ -99,8 +117,8 @@ pub fn stiffness_jacobian(
 ///
 /// The columns are scaled to unit norm before damping (γ̇ in rad/s and k̇_cms in N·m/rad/s differ by
 /// orders of magnitude), so `damping` is dimensionless. Columns with `active[i] == false` are held
-/// at zero (γ̇ = 0 for the `cms_only` mode). Returns ẏ and the condition number of the scaled,
-/// active J_y.
+/// at zero (γ̇ = 0 for the `cms_only` mode). Returns ẏ and a lower bound of the condition number
+/// of the scaled, damped J_y (the ratio of its normal matrix's extreme Cholesky pivots, square-rooted).
 pub fn stiffness_update(
     j_y: &StiffnessJacobian,
     rhs: &SymVec,
@@ -124,12 +142,16 @@ pub fn stiffness_update(
         }
     }
     let b = a.transpose() * rhs;
-    let eig = normal.symmetric_eigenvalues();
-    let cond = (eig.max() / eig.min().max(f64::MIN_POSITIVE)).sqrt();
-    let z = normal
-        .cholesky()
-        .map(|c| c.solve(&b))
-        .unwrap_or_else(SMatrix::zeros);
+    // The Cholesky pivots L_ii² of an SPD matrix lie between its extreme eigenvalues, so their
+    // ratio is a lower bound of κ(AᵀA + λI) (exact eigenvalues cost a fifth of the tick).
+    let (z, cond) = match normal.cholesky() {
+        Some(c) => {
+            let d = c.l_dirty().diagonal();
+            let ratio = d.max() / d.min().max(f64::MIN_POSITIVE);
+            (c.solve(&b), ratio)
+        }
+        None => (SMatrix::zeros(), f64::INFINITY),
+    };
     let y = SMatrix::<f64, Y_DIM, 1>::from_fn(|i, _| z[i] * scale[i]);
     (y, cond)
 }

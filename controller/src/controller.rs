@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cds::{self, NULL_DIM, Y_DIM};
 use crate::cms::CmsProfile;
+use crate::dual_arm::RelativeJacobianRate;
 use crate::limits::{self, JointBounds};
 use crate::stiffness::symvec::sym_vec;
 use crate::stiffness::{cartesian_stiffness, stiffness_error};
@@ -365,12 +366,12 @@ impl CdsController {
             if cfg.mode == Mode::CmsOnly {
                 active[..NULL_DIM].fill(false);
             }
-            let dj = self.cell.relative_jacobian_derivatives(&state);
+            let rates = RelativeJacobianRate::new(&state);
             let scales = [self.cms.scales_of(0), self.cms.scales_of(1)];
             let j_y = cds::stiffness_jacobian(
                 &k_c,
                 &state.j_rel,
-                &dj,
+                |n| rates.along(n),
                 &k_joint,
                 &tasks.null_basis,
                 [&scales[0], &scales[1]],
@@ -380,7 +381,7 @@ impl CdsController {
                 &input.k_desired_rate,
                 &k_c,
                 &state.j_rel,
-                &cds::jacobian_rate(&dj, &tasks.qdot),
+                &rates.along(&tasks.qdot),
                 &k_joint,
                 &e_s,
                 cfg.k_ps,

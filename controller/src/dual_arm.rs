@@ -215,3 +215,66 @@ impl DualArmCell {
         })
     }
 }
+
+/// J̇_R = Σ_k ∂J_R/∂q_k q̇_k for any joint velocity at one configuration (the dJ_R/dq [q̇] of
+/// Eq. 4's P1, P2), at the cost of about one of the 14 partials of
+/// [`DualArmCell::relative_jacobian_derivatives`]: the controller needs six of these per tick,
+/// not the partials.
+///
+/// Everything is rotated into Σ_obj once, in [`Self::new`]. The partials' terms are linear in
+/// q̇: the rotation's −Rᵀ[z_k]× sums to −[ω_A]× applied to J_R (ω_A arm A's flange angular
+/// velocity in Σ_obj), the lever's ∂r/∂q_k to ṙ, and the arms' ∂J/∂q_k to their J̇
+/// ([`kinematics::point_jacobian_rate`], which works in whatever frame it is given).
+#[derive(Clone, Debug)]
+pub struct RelativeJacobianRate<'s> {
+    axes_a: [Vector3<f64>; ARM_DOF],
+    axes_b: [Vector3<f64>; ARM_DOF],
+    /// Arm A's object Jacobian and arm B's tool Jacobian, in Σ_obj.
+    j_a: ArmJacobian,
+    j_b: ArmJacobian,
+    /// r = p_tool − p_obj in Σ_obj.
+    r: Vector3<f64>,
+    j_rel: &'s RelativeJacobian,
+}
+
+impl<'s> RelativeJacobianRate<'s> {
+    /// The Σ_obj-frame quantities of `s` that every rate shares.
+    pub fn new(s: &'s DualArmState) -> Self {
+        let rt = s.t_world_obj.rotation.inverse().to_rotation_matrix();
+        let r = rt * (s.t_world_tool.translation.vector - s.t_world_obj.translation.vector);
+        Self {
+            axes_a: std::array::from_fn(|i| rt * s.axes_world[i]),
+            axes_b: std::array::from_fn(|i| rt * s.axes_world[ARM_DOF + i]),
+            j_a: kinematics::express_in(&rt, &s.j_world_obj),
+            j_b: kinematics::express_in(&rt, &s.j_world_tool),
+            r,
+            j_rel: &s.j_rel,
+        }
+    }
+
+    /// J̇_R for the joint velocity `qdot` (`[q̇_A; q̇_B]`).
+    pub fn along(&self, qdot: &CellVector) -> RelativeJacobian {
+        let (va, vb) = split(qdot);
+        let dja = kinematics::point_jacobian_rate(&self.axes_a, &self.j_a, &va);
+        let djb = kinematics::point_jacobian_rate(&self.axes_b, &self.j_b, &vb);
+        let jaw = self.j_a.fixed_rows::<3>(3);
+        let omega_a: Vector3<f64> = jaw * va;
+        let r_dot: Vector3<f64> =
+            self.j_b.fixed_rows::<3>(0) * vb - self.j_a.fixed_rows::<3>(0) * va;
+        let mut out = RelativeJacobian::zeros();
+        out.fixed_view_mut::<3, ARM_DOF>(0, 0).copy_from(
+            &(-dja.fixed_rows::<3>(0)
+                + r_dot.cross_matrix() * jaw
+                + self.r.cross_matrix() * dja.fixed_rows::<3>(3)),
+        );
+        out.fixed_view_mut::<3, ARM_DOF>(3, 0)
+            .copy_from(&(-dja.fixed_rows::<3>(3)));
+        out.fixed_view_mut::<6, ARM_DOF>(0, ARM_DOF).copy_from(&djb);
+        let w = omega_a.cross_matrix();
+        for block in [0, 3] {
+            let jr = self.j_rel.fixed_rows::<3>(block).into_owned();
+            out.fixed_rows_mut::<3>(block).gemm(-1.0, &w, &jr, 1.0);
+        }
+        out
+    }
+}

@@ -115,6 +115,39 @@ pub fn point_jacobian_derivatives(state: &ChainState, jac: &ArmJacobian) -> [Arm
     })
 }
 
+/// The directional derivative Σ_k ∂J/∂q_k v_k of [`point_jacobian`] (J̇ for q̇ = `v`), without
+/// building the seven partials of [`point_jacobian_derivatives`].
+///
+/// `axes` (the z_i) and `jac` may be expressed in any one frame fixed to the base — or rotated
+/// into another frame together: the formula is made of cross products, so J̇ comes out in the
+/// frame they are given in.
+///
+/// Summing their column formulas over k: with ω_{<i} = Σ_{k<i} v_k z_k (the angular velocity of
+/// joint i's frame) and v_{>i} = Σ_{k>i} v_k J_v,k (the tip's velocity from the joints after i),
+/// column i is `[ω_{≤i} × J_v,i + z_i × v_{>i}; ω_{<i} × z_i]`.
+pub fn point_jacobian_rate(
+    axes: &[Vector3<f64>; ARM_DOF],
+    jac: &ArmJacobian,
+    v: &ArmVector,
+) -> ArmJacobian {
+    let jv = |i: usize| -> Vector3<f64> { jac.fixed_view::<3, 1>(0, i).into_owned() };
+    let mut after = [Vector3::zeros(); ARM_DOF];
+    for i in (0..ARM_DOF - 1).rev() {
+        after[i] = after[i + 1] + jv(i + 1) * v[i + 1];
+    }
+    let mut d = ArmJacobian::zeros();
+    let mut omega = Vector3::zeros();
+    for i in 0..ARM_DOF {
+        let zi = axes[i];
+        let ang = omega.cross(&zi);
+        omega += zi * v[i];
+        let lin = omega.cross(&jv(i)) + zi.cross(&after[i]);
+        d.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
+        d.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
+    }
+    d
+}
+
 /// Re-expresses a Jacobian's rows in another frame: `blockdiag(R, R) · J` with `r` = R_new_old.
 pub fn express_in(r: &Rotation3<f64>, jac: &ArmJacobian) -> ArmJacobian {
     let m = r.matrix();

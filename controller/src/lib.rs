@@ -35,7 +35,7 @@
 //! | footnote 1: K_c expressed in Σ_obj | [`dual_arm::DualArmState::j_rel`] rows are in Σ_obj, so is K_c |
 //! | Eq. 4, K̇_c = −K_c [J̇_R K_J⁻¹ J_Rᵀ + J_R d(K_J⁻¹)/dt J_Rᵀ + (·)ᵀ] K_c | [`cds::stiffness_rate_from_motion`] (first and last terms), [`cds::stiffness_rate_from_joint_stiffness`] (middle term) |
 //! | footnote 2: ∂X⁻¹ = −X⁻¹ (∂X) X⁻¹ | used in both functions of Eq. 4 |
-//! | ∂J_R/∂q (Eq. 4's dJ_R/dq) | [`dual_arm::DualArmCell::relative_jacobian_derivatives`], [`cds::jacobian_rate`] |
+//! | ∂J_R/∂q (Eq. 4's dJ_R/dq) | [`dual_arm::DualArmCell::relative_jacobian_derivatives`], [`cds::jacobian_rate`]; along one q̇: [`dual_arm::RelativeJacobianRate`] |
 //! | Eq. 5, q̇ = J_R⁺ v + N_J γ̇ | [`task_priority::prioritized_velocity`] (with Eq. 12's first task; N_J = its `null_basis`) |
 //! | Eq. 6, K̇_c = −K_c [P1 + P2 + P3 + P1ᵀ + P2ᵀ] K_c | P1, P2: [`cds::stiffness_rate_from_motion`]; P3: [`cds::stiffness_rate_from_joint_stiffness`] |
 //! | Eq. 7, γ̇ = Σ I_γi γ̇_i | the columns of [`cds::stiffness_jacobian`]'s J_γ, one per basis vector |

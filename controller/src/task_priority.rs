@@ -10,7 +10,7 @@
 use nalgebra::{SMatrix, Vector3};
 
 use crate::cds::{NULL_DIM, NullBasis};
-use crate::{ARM_DOF, CELL_DOF, CellMatrix, CellVector, DualArmState, Vector6};
+use crate::{ARM_DOF, CELL_DOF, CellVector, DualArmState, Vector6};
 
 /// J₁ of Eq. 11: the object origin's linear velocity in the world, arm A's joints only (3×14).
 pub type ObjectJacobian = SMatrix<f64, 3, CELL_DOF>;
@@ -63,8 +63,8 @@ pub fn prioritized_velocity(
     let j2 = state.j_rel;
     let j1_pinv = dls_pinv(&j1, damping);
     let q1 = j1_pinv * r1_dot;
-    let p1 = CellMatrix::identity() - j1_pinv * j1;
-    let j2_hat = j2 * p1;
+    // Ĵ₂ = J₂(I − J₁⁺J₁) = J₂ − (J₂J₁⁺)J₁, without the 14×14 projector.
+    let j2_hat = j2 - (j2 * j1_pinv) * j1;
     let q2 = dls_pinv(&j2_hat, damping) * (r2_dot - j2 * q1);
 
     let mut stacked = TaskJacobian::zeros();
@@ -85,16 +85,50 @@ pub fn prioritized_velocity(
 /// for a triangular R, σ_max ≥ max |R_ii| and σ_min ≤ min |R_ii|, and J loses rank exactly when
 /// some R_ii vanishes). No heap.
 ///
-/// (A symmetric eigendecomposition of the 14×14 JᵀJ gives a basis of the same subspace at 8× the
-/// cost, 40 % of a controller tick; the controller depends on the basis only through the column
-/// scaling of the stiffness least squares: `benches/controller_tick.rs` has the figures.)
+/// The reflections are applied to the 5 columns wanted, N = H₁⋯H₉ [0; I₅], not to a 14×14
+/// identity (nalgebra's `QR::q_tr_mul` can only form all of Qᵀ): 40 % fewer flops. N equals the
+/// basis nalgebra's QR gives up to the sign of each column, to which the controller is blind
+/// (its stiffness least squares scales columns by their norms). A symmetric eigendecomposition
+/// of the 14×14 JᵀJ, the first version, cost 8× as much; `benches/controller_tick.rs` has the
+/// figures.
 pub fn null_space(j: &TaskJacobian) -> (NullBasis, usize, f64) {
-    let qr = j.transpose().qr();
-    let mut q_t = CellMatrix::identity();
-    qr.q_tr_mul(&mut q_t);
-    let basis: NullBasis = q_t.fixed_rows::<NULL_DIM>(9).transpose();
-    let diag = qr.r().diagonal().abs();
-    let (max, min) = (diag.max(), diag.min());
+    const ROWS: usize = 9;
+    let mut a = j.transpose(); // 14×9, reduced in place to R
+    let mut axes = [CellVector::zeros(); ROWS];
+    let mut diag = [0.0f64; ROWS];
+    for i in 0..ROWS {
+        // The column below (and on) the diagonal; a fixed-size copy keeps the tick off the heap.
+        let mut v: CellVector = a.column(i).into_owned();
+        v.rows_mut(0, i).fill(0.0);
+        let norm = v.norm();
+        let alpha = if v[i] >= 0.0 { -norm } else { norm };
+        diag[i] = norm;
+        v[i] -= alpha;
+        let v_norm = v.norm();
+        if v_norm == 0.0 {
+            continue; // column already reduced (zero)
+        }
+        v /= v_norm;
+        for c in i + 1..ROWS {
+            let mut col = a.column_mut(c);
+            let d = v.dot(&col);
+            col.axpy(-2.0 * d, &v, 1.0);
+        }
+        axes[i] = v;
+    }
+    let mut basis = NullBasis::zeros();
+    for k in 0..NULL_DIM {
+        basis[(ROWS + k, k)] = 1.0;
+    }
+    for v in axes.iter().rev() {
+        for mut col in basis.column_iter_mut() {
+            let d = v.dot(&col);
+            col.axpy(-2.0 * d, v, 1.0);
+        }
+    }
+    let (max, min) = diag.iter().fold((0.0f64, f64::INFINITY), |(mx, mn), &d| {
+        (mx.max(d), mn.min(d))
+    });
     let rank = diag.iter().filter(|&&v| v > max * 1e-6).count();
     let condition = if min > 0.0 { max / min } else { f64::INFINITY };
     (basis, rank, condition)

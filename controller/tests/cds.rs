@@ -7,6 +7,7 @@ use cdsim_controller::cds::{
     NULL_DIM, Y_DIM, jacobian_rate, stiffness_jacobian, stiffness_update, stiffness_update_target,
 };
 use cdsim_controller::cms::CmsProfile;
+use cdsim_controller::dual_arm::RelativeJacobianRate;
 use cdsim_controller::stiffness::cartesian_stiffness;
 use cdsim_controller::stiffness::symvec::sym_vec;
 use cdsim_controller::task_priority::{object_jacobian, prioritized_velocity};
@@ -26,12 +27,12 @@ fn stiffness_jacobian_matches_finite_differences_of_vec_kc() {
         let s = cell.state(&q);
         let k_c = cartesian_stiffness(&s.j_rel, &k_joint, None).unwrap();
         let tasks = prioritized_velocity(&s, &Vector3::zeros(), &Default::default(), 1e-9);
-        let dj = cell.relative_jacobian_derivatives(&s);
         let (sa, sb) = (cms.scales_of(0), cms.scales_of(1));
+        let rates = RelativeJacobianRate::new(&s);
         let j_y = stiffness_jacobian(
             &k_c,
             &s.j_rel,
-            &dj,
+            |n| rates.along(n),
             &k_joint,
             &tasks.null_basis,
             [&sa, &sb],
@@ -81,6 +82,20 @@ fn null_space_basis_is_orthonormal_and_leaves_both_tasks_still() {
     assert!((object_jacobian(&s) * n).amax() < 1e-10);
     assert!((s.j_rel * n).amax() < 1e-10);
     assert_eq!(tasks.rank, 9);
+    // Column by column, up to sign, the last 5 columns of nalgebra's full Q of [J₁; J_R]ᵀ.
+    let mut stacked = nalgebra::SMatrix::<f64, 9, 14>::zeros();
+    stacked
+        .fixed_rows_mut::<3>(0)
+        .copy_from(&object_jacobian(&s));
+    stacked.fixed_rows_mut::<6>(3).copy_from(&s.j_rel);
+    let qr = stacked.transpose().qr();
+    let mut q_t = nalgebra::SMatrix::<f64, 14, 14>::identity();
+    qr.q_tr_mul(&mut q_t);
+    for k in 0..NULL_DIM {
+        let theirs = q_t.row(9 + k).transpose();
+        let sign = n.column(k).dot(&theirs).signum();
+        assert_relative_eq!(n.column(k).into_owned(), theirs * sign, epsilon = 1e-12);
+    }
 }
 
 #[test]
@@ -149,5 +164,29 @@ fn eq10_target_is_the_desired_rate_less_what_the_task_motion_does_plus_the_error
         rhs,
         -rate + e_s * k_ps,
         epsilon = 1e-5 * rate.norm().max(1.0)
+    );
+}
+
+#[test]
+fn stiffness_condition_is_a_lower_bound_within_reach_of_the_true_one() {
+    let mut rng = Lcg(53);
+    let j_y = nalgebra::SMatrix::<f64, 21, Y_DIM>::from_fn(|_, _| rng.uniform(-1.0, 1.0))
+        * nalgebra::SMatrix::<f64, Y_DIM, Y_DIM>::from_diagonal(&nalgebra::SVector::from_fn(
+            |i, _| 10f64.powi(i as i32 - 3),
+        ));
+    let r = SymVec::from_fn(|i, _| i as f64);
+    let (_, cond) = stiffness_update(&j_y, &r, &[true; Y_DIM], 1e-3);
+    // The exact condition of the scaled, damped normal matrix.
+    let mut a = j_y;
+    for mut col in a.column_iter_mut() {
+        let n = col.norm();
+        col /= n;
+    }
+    let normal = a.transpose() * a + nalgebra::SMatrix::<f64, Y_DIM, Y_DIM>::identity() * 1e-3;
+    let eig = normal.symmetric_eigenvalues();
+    let exact = (eig.max() / eig.min()).sqrt();
+    assert!(
+        cond <= exact * (1.0 + 1e-12) && cond >= 1.0,
+        "{cond} vs {exact}"
     );
 }

@@ -3,6 +3,7 @@
 mod common;
 
 use approx::assert_relative_eq;
+use cdsim_controller::dual_arm::RelativeJacobianRate;
 use cdsim_controller::{CELL_DOF, RelativeJacobian};
 use common::{Lcg, cell, pose_delta};
 
@@ -46,6 +47,28 @@ fn relative_jacobian_derivatives_match_finite_differences() {
             let fd = (cell.state(&qp).j_rel - cell.state(&qm).j_rel) / (2.0 * H);
             assert_relative_eq!(*djk, fd, epsilon = 1e-7);
         }
+    }
+}
+
+#[test]
+fn relative_jacobian_rate_is_the_derivative_along_the_joint_velocity() {
+    let cell = cell();
+    let mut rng = Lcg(6);
+    for _ in 0..4 {
+        let q = rng.cell();
+        let qdot = rng.cell();
+        let s = cell.state(&q);
+        let rate = RelativeJacobianRate::new(&s).along(&qdot);
+        let fd =
+            (cell.state(&(q + qdot * H)).j_rel - cell.state(&(q - qdot * H)).j_rel) / (2.0 * H);
+        assert_relative_eq!(rate, fd, epsilon = 1e-7 * qdot.norm());
+        // The same as contracting the 14 partials, to rounding.
+        let dj = cell.relative_jacobian_derivatives(&s);
+        assert_relative_eq!(
+            rate,
+            cdsim_controller::cds::jacobian_rate(&dj, &qdot),
+            epsilon = 1e-12
+        );
     }
 }
 

@@ -3,7 +3,9 @@
 mod common;
 
 use approx::assert_relative_eq;
-use cdsim_controller::kinematics::{point_jacobian, point_jacobian_derivatives};
+use cdsim_controller::kinematics::{
+    point_jacobian, point_jacobian_derivatives, point_jacobian_rate,
+};
 use cdsim_controller::{ARM_DOF, ArmJacobian, ArmVector};
 use common::{Lcg, lwr, pose_delta};
 use nalgebra::{Matrix4, Vector3};
@@ -109,5 +111,25 @@ fn jacobian_derivatives_match_finite_differences() {
             let fd = (jac_at(&qp, &offset) - jac_at(&qm, &offset)) / (2.0 * H);
             assert_relative_eq!(*djk, fd, epsilon = 1e-7);
         }
+    }
+}
+
+#[test]
+fn point_jacobian_rate_is_the_derivative_along_the_joint_velocity() {
+    let chain = lwr();
+    let mut rng = Lcg(12);
+    let jac_at = |q: &ArmVector, offset: &Vector3<f64>| {
+        let s = chain.forward(q);
+        let p = s.t_base_tip * nalgebra::Point3::from(*offset);
+        point_jacobian(&s, &p.coords)
+    };
+    for _ in 0..5 {
+        let q = rng.arm();
+        let v = rng.arm();
+        let offset = rng.vec3() * 0.1;
+        let s = chain.forward(&q);
+        let rate = point_jacobian_rate(&s.axes, &jac_at(&q, &offset), &v);
+        let fd = (jac_at(&(q + v * H), &offset) - jac_at(&(q - v * H), &offset)) / (2.0 * H);
+        assert_relative_eq!(rate, fd, epsilon = 1e-7 * v.norm());
     }
 }

@@ -6,7 +6,8 @@ use approx::assert_relative_eq;
 use cdsim_controller::stiffness::ellipse::{Plane, plane_ellipse, plane_ellipses};
 use cdsim_controller::stiffness::symvec::{sym_unvec, sym_vec};
 use cdsim_controller::stiffness::{
-    cartesian_compliance, cartesian_stiffness, geometric_stiffness, stiffness_error,
+    MIN_RCOND, cartesian_compliance, cartesian_stiffness, geometric_stiffness, invert_compliance,
+    stiffness_error,
 };
 use cdsim_controller::{
     CELL_DOF, CellMatrix, CellVector, Error, Matrix6, RelativeJacobian, Vector6,
@@ -171,4 +172,35 @@ fn non_positive_or_nan_joint_stiffness_is_rejected() {
     let err = cartesian_stiffness(&s.j_rel, &k, None).unwrap_err();
     assert!(matches!(err, Error::NonFinite { index: 3, .. }), "{err}");
     assert!(err.to_string().contains("K_joint"));
+}
+
+#[test]
+fn compliance_is_rejected_near_the_rcond_guard_on_the_safe_side() {
+    // Eigenvalues 1 … s in a rotated basis: the 2-norm rcond is s exactly.
+    let r = Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
+    let mut rot = Matrix6::zeros();
+    rot.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
+    rot.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
+    let with_rcond = |s: f64| {
+        let d = Vector6::new(1.0, 0.5, 0.3, 0.2, 0.1, s);
+        rot * Matrix6::from_diagonal(&d) * rot.transpose()
+    };
+    // Well inside: accepted, and the inverse is the inverse.
+    let c = with_rcond(1e-6);
+    assert_relative_eq!(
+        invert_compliance(&c).unwrap() * c,
+        Matrix6::identity(),
+        epsilon = 1e-6
+    );
+    // Below the guard: rejected, with a reported rcond no larger than the true one.
+    // (‖C‖_F ≈ 1.17 here, so even a true rcond 1.1× the guard is refused.)
+    for s in [MIN_RCOND * 0.5, MIN_RCOND * 1.1] {
+        let Err(Error::Singular { rcond, .. }) = invert_compliance(&with_rcond(s)) else {
+            panic!("rcond {s:e} accepted");
+        };
+        assert!(
+            rcond <= s && rcond >= s / 6.0,
+            "reported {rcond:e}, true {s:e}"
+        );
+    }
 }

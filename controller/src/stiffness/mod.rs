@@ -55,22 +55,27 @@ pub fn cartesian_compliance(
 }
 
 /// Inverts a symmetric compliance, rejecting near-singular ones.
+///
+/// The reciprocal condition number is the Frobenius one, 1/(‖C‖_F ‖C⁻¹‖_F): never above the
+/// 2-norm rcond and at most 6× below it, so the [`MIN_RCOND`] guard errs on the safe side, and it
+/// comes from the Cholesky inverse the result needs anyway (an eigen-decomposition here was a
+/// tenth of the controller tick).
 pub fn invert_compliance(c: &Matrix6) -> Result<Matrix6> {
     let c = (c + c.transpose()) * 0.5;
-    let eig = c.symmetric_eigenvalues();
-    let (min, max) = (eig.min(), eig.max());
-    let rcond = if max > 0.0 { min / max } else { 0.0 };
+    let k = c
+        .cholesky()
+        .ok_or_else(|| Error::Singular {
+            what: "J_R K⁻¹ J_Rᵀ is not positive definite (J_R has lost rank)".into(),
+            rcond: 0.0,
+        })?
+        .inverse();
+    let rcond = 1.0 / (c.norm() * k.norm());
     if rcond.is_nan() || rcond <= MIN_RCOND {
         return Err(Error::Singular {
             what: "J_R K⁻¹ J_Rᵀ cannot be inverted (J_R has lost rank)".into(),
             rcond,
         });
     }
-    let k = c.cholesky().ok_or_else(|| Error::Singular {
-        what: "J_R K⁻¹ J_Rᵀ is not positive definite".into(),
-        rcond,
-    })?;
-    let k = k.inverse();
     Ok((k + k.transpose()) * 0.5)
 }
 
