@@ -18,6 +18,10 @@
 //!   --measurement-time 5`: physics_tick_free 27.8 µs, physics_tick_in_contact 290 µs,
 //!   closed_loop_4s physics 0.276 s, physics+record_100Hz 0.342 s (+24 %: the recorder's cost is
 //!   unchanged, the physics' shrank; above the 20 % this bench is meant to hold, not yet fixed).
+//! - 2026-12-16, trials, `-- physics_tick --measurement-time 4`, paired with the build before:
+//!   `codegen-units = 1` for rapier3d and parry3d 26.5 / 285 µs against 29.7 / 300 µs then 28.6 /
+//!   380 µs (noise-sized, not adopted); rapier's `parallel` feature 28.9 / 481 µs against 26.8 /
+//!   290 µs (slower, not adopted).
 
 use cdsim::physics::PhysicsPlant;
 use cdsim::plant::{ContactReading, Plant};
