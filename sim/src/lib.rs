@@ -29,6 +29,7 @@ pub mod observer;
 pub mod physics;
 pub mod plant;
 pub mod plants;
+pub mod plot;
 pub mod progress;
 pub mod record;
 pub mod report;
@@ -37,6 +38,7 @@ pub mod scenario;
 pub mod scene;
 pub mod spec;
 pub mod summary;
+pub mod sweep;
 pub mod trajectory;
 
 pub use error::{Error, Result};

@@ -114,6 +114,20 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Run a scenario over a grid and random draws of its fields, every case in the physics on
+    /// all cores; `cdsim sweep merge` joins shards.
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
+        #[command(flatten)]
+        args: Option<SweepArgs>,
+    },
+    /// Plot a sweep's results (DIR/plots/*.png and *.svg).
+    Plot {
+        /// A sweep's output folder.
+        dir: PathBuf,
+    },
     /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
     Inspect {
         /// Scenario file (TOML).
@@ -131,6 +145,90 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// Sweep file (TOML).
+    file: PathBuf,
+    /// Output folder: results.parquet, results.csv, summaries.jsonl, sweep.json (re-running
+    /// into it resumes).
+    #[arg(long)]
+    out: PathBuf,
+    /// Run every N-th case from I (0 ≤ I < N). Without it, a Slurm array task or a Kubernetes
+    /// Indexed Job shards itself from its environment.
+    #[arg(long)]
+    shard: Option<String>,
+    /// The number of shards when only the index comes from the environment (a Kubernetes
+    /// Indexed Job's `completions`).
+    #[arg(long)]
+    shards: Option<usize>,
+    /// Worker threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Which cases keep a recording in OUT/rrd/.
+    #[arg(long, value_enum, default_value_t = cdsim::sweep::Recordings::None)]
+    record: cdsim::sweep::Recordings,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Join the outputs of a sweep's shards into one table.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the merged table goes.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn sweep(args: SweepArgs) -> Result<()> {
+    use cdsim::sweep::{self, Shard, SweepOptions};
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s).map_err(anyhow::Error::msg)?,
+        None => Shard::from_env(|k| std::env::var(k).ok(), args.shards)
+            .map_err(anyhow::Error::msg)?
+            .unwrap_or(Shard::ALL),
+    };
+    let loaded = sweep::Sweep::load(&args.file)?;
+    eprintln!(
+        "{}: {} cases; shard {}/{}",
+        args.file.display(),
+        loaded.cases.len(),
+        shard.index,
+        shard.count
+    );
+    let report = sweep::run(
+        &loaded,
+        &SweepOptions {
+            out: args.out.clone(),
+            shard,
+            threads: args.threads,
+            recordings: args.record,
+            progress: true,
+        },
+    )?;
+    emit(&format!(
+        "{} cases in this shard: {} resumed, {} run now, {} failed (insertion or run) in {:.1} s\nresults: {}\n",
+        report.cases_in_shard,
+        report.resumed,
+        report.ran,
+        report.failed,
+        report.wall_time_s,
+        args.out.display()
+    ))?;
+    if report.interrupted {
+        return Err(anyhow::Error::new(Interrupted(
+            130,
+            format!(
+                "{}: interrupted; the finished cases are kept, run the same command to resume",
+                args.file.display()
+            ),
+        )));
+    }
+    Ok(())
 }
 
 fn dispatch(command: Command) -> Result<()> {
@@ -236,6 +334,28 @@ fn dispatch(command: Command) -> Result<()> {
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&rows)? + "\n")
                     .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
+            }
+        }
+        Command::Sweep { action, args } => match (action, args) {
+            (Some(SweepAction::Merge { dirs, out }), _) => {
+                let (records, missing) = cdsim::sweep::merge(&dirs, &out)?;
+                emit(&format!(
+                    "{} cases merged into {}{}\n",
+                    records.len(),
+                    out.display(),
+                    if missing > 0 {
+                        format!(" ({missing} cases of the sweep are in none of the shards)")
+                    } else {
+                        String::new()
+                    }
+                ))?;
+            }
+            (None, Some(args)) => sweep(args)?,
+            (None, None) => anyhow::bail!("cdsim sweep FILE --out DIR, or cdsim sweep merge"),
+        },
+        Command::Plot { dir } => {
+            for p in cdsim::plot::plot_dir(&dir)? {
+                emit(&format!("{}\n", p.display()))?;
             }
         }
         Command::Inspect {
