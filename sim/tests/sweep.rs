@@ -1,0 +1,296 @@
+//! `cdsim sweep`: expansion of grids, variants and draws; every case checked before any runs;
+//! resume after an interruption; numbers independent of the thread count; shards merged equal
+//! to the unsharded run; the Parquet table read back by the parquet crate's own reader.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use cdsim::sweep::table::{CaseRecord, read_records};
+use cdsim::sweep::{self, ParamValue, Recordings, Shard, Sweep, SweepOptions};
+
+mod common;
+use common::{assets, fails_with};
+
+fn smoke_text() -> String {
+    std::fs::read_to_string(assets().join("sweeps/smoke.toml")).unwrap()
+}
+
+/// A sweep file in the shipped sweeps' folder (so `base` resolves), parsed from `text`.
+fn sweep_of(text: &str) -> cdsim::Result<Sweep> {
+    Sweep::from_toml(text, assets().join("sweeps/edited.toml"))
+}
+
+fn opts(out: &Path, threads: usize, shard: Shard) -> SweepOptions {
+    SweepOptions {
+        out: out.to_owned(),
+        shard,
+        threads,
+        recordings: Recordings::None,
+        progress: false,
+    }
+}
+
+/// The records without what may differ between two runs of the same case: wall-clock timing.
+fn numbers(mut records: Vec<CaseRecord>) -> Vec<CaseRecord> {
+    records.sort_by_key(|r| r.case);
+    for r in &mut records {
+        if let Some(serde_json::Value::Object(m)) = &mut r.summary {
+            m.remove("timing");
+        }
+    }
+    records
+}
+
+fn number(p: &(String, ParamValue)) -> f64 {
+    match p.1 {
+        ParamValue::Number(x) => x,
+        ParamValue::Text(_) => panic!("{} is not a number", p.0),
+    }
+}
+
+#[test]
+fn cases_are_variants_times_grid_times_samples_with_common_seeded_draws() {
+    let text = smoke_text().replace("samples = 2", "samples = 3");
+    let s = sweep_of(&text).unwrap();
+    // 2 variants × 2 frictions × 3 samples, the sample innermost.
+    assert_eq!(s.cases.len(), 12);
+    assert_eq!(
+        s.param_names(),
+        ["variant", "physics.friction", "task.hole_position_error[0]"]
+    );
+    let c7 = &s.cases[7];
+    assert_eq!(c7.params[0].1, ParamValue::Text("cms_only".into()));
+    assert_eq!(number(&c7.params[1]), 0.2);
+    // The values are in the case's scenario, next to the [set] ones.
+    assert_eq!(c7.toml["physics"]["friction"].as_float(), Some(0.2));
+    assert_eq!(c7.toml["controller"]["mode"].as_str(), Some("cms_only"));
+    assert_eq!(c7.toml["task"]["duration"].as_float(), Some(2.0));
+    let drawn = |c: usize| number(&s.cases[c].params[2]);
+    assert_eq!(
+        c7.toml["task"]["hole_position_error"][0].as_float(),
+        Some(drawn(7))
+    );
+    for c in 0..12 {
+        let x = drawn(c);
+        assert!((0.0..=0.001).contains(&x), "case {c}: {x}");
+        // Draw j is the same at every variant and grid point.
+        assert_eq!(x, drawn(c % 3));
+    }
+    assert!(drawn(0) != drawn(1) && drawn(1) != drawn(2));
+    // Reproducible from the seed, and another seed draws other values.
+    let again = sweep_of(&text).unwrap();
+    assert_eq!(number(&again.cases[5].params[2]), drawn(5));
+    let other = sweep_of(&text.replace("seed = 3", "seed = 4")).unwrap();
+    assert!(number(&other.cases[0].params[2]) != drawn(0));
+    assert!(s.validate().is_ok());
+}
+
+#[test]
+fn a_bad_case_is_refused_before_any_case_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let bad = smoke_text().replace(
+        "\"physics.friction\" = [0.2, 0.6]",
+        "\"physics.friction\" = [0.2, -1.0]",
+    );
+    let s = sweep_of(&bad).unwrap();
+    let e = sweep::run(&s, &opts(&out, 2, Shard::ALL)).unwrap_err().to_string();
+    // Case 2: the first variant's second friction, its first sample.
+    for needle in ["edited.toml", "case 2", "physics.friction = -1", "friction"] {
+        assert!(e.contains(needle), "`{needle}` not in: {e}");
+    }
+    assert!(!out.exists(), "something ran");
+    // A path that is no field of the scenario, and one the sweep file cannot mean.
+    let typo = smoke_text().replace("\"physics.friction\"", "\"physics.frction\"");
+    let e = sweep_of(&typo).unwrap().validate().unwrap_err().to_string();
+    assert!(e.contains("case 0") && e.contains("frction"), "{e}");
+    let index = smoke_text().replace("hole_position_error[0]", "hole_position_error[5]");
+    let e = sweep_of(&index).unwrap_err().to_string();
+    assert!(e.contains("has 2 elements, no [5]"), "{e}");
+    let unknown = smoke_text().replace("seed = 3", "sed = 3");
+    let e = sweep_of(&unknown).unwrap_err().to_string();
+    assert!(e.contains("unknown field `sed`"), "{e}");
+}
+
+#[test]
+fn numbers_do_not_depend_on_the_thread_count_and_an_interrupted_sweep_resumes() {
+    let s = sweep_of(&smoke_text()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (one, two) = (dir.path().join("one"), dir.path().join("two"));
+    let r1 = sweep::run(&s, &opts(&one, 1, Shard::ALL)).unwrap();
+    let r2 = sweep::run(&s, &opts(&two, 2, Shard::ALL)).unwrap();
+    assert_eq!((r1.ran, r2.ran), (8, 8));
+    let full = numbers(read_records(&one.join("summaries.jsonl")).unwrap());
+    assert_eq!(full, numbers(read_records(&two.join("summaries.jsonl")).unwrap()));
+    assert!(full.iter().all(|r| r.error.is_none()));
+
+    // Interrupted after three cases, the fourth cut off mid-line.
+    let log = two.join("summaries.jsonl");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let cut = format!(
+        "{}\n{}\n{}\n{}",
+        lines[0],
+        lines[1],
+        lines[2],
+        &lines[3][..lines[3].len() / 2]
+    );
+    std::fs::write(&log, cut).unwrap();
+    let r = sweep::run(&s, &opts(&two, 2, Shard::ALL)).unwrap();
+    assert_eq!((r.resumed, r.ran), (3, 5));
+    assert_eq!(full, numbers(read_records(&log).unwrap()));
+    // Nothing left: a third run runs nothing.
+    assert_eq!(sweep::run(&s, &opts(&two, 2, Shard::ALL)).unwrap().ran, 0);
+    // The tables are rewritten from every finished case.
+    let csv = std::fs::read_to_string(two.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 8);
+
+    // The same folder refuses another sweep.
+    let other = sweep_of(&smoke_text().replace("seed = 3", "seed = 9")).unwrap();
+    let e = sweep::run(&other, &opts(&two, 2, Shard::ALL)).unwrap_err().to_string();
+    assert!(e.contains("another sweep"), "{e}");
+}
+
+#[test]
+fn shards_run_as_three_processes_and_merged_equal_the_unsharded_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = assets().join("sweeps/smoke.toml");
+    let whole = dir.path().join("whole");
+    let st = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args(["sweep", file.to_str().unwrap(), "--out", whole.to_str().unwrap()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let shard_dir = |i: usize| dir.path().join(format!("shard-{i}"));
+    let children: Vec<_> = (0..3)
+        .map(|i| {
+            Command::new(env!("CARGO_BIN_EXE_cdsim"))
+                .args(["sweep", file.to_str().unwrap(), "--threads", "1"])
+                .args(["--shard", &format!("{i}/3"), "--out"])
+                .arg(shard_dir(i))
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for mut c in children {
+        assert!(c.wait().unwrap().success());
+    }
+    let merged = dir.path().join("merged");
+    let dirs: Vec<PathBuf> = (0..3).map(shard_dir).collect();
+    let out = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args(["sweep", "merge"])
+        .args(&dirs)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows = |d: &Path| numbers(read_records(&d.join("summaries.jsonl")).unwrap());
+    assert_eq!(rows(&merged), rows(&whole));
+    assert_eq!(rows(&merged).len(), 8);
+    // Shard 1 of 3 ran cases 1, 4, 7.
+    let cases: Vec<usize> = rows(&shard_dir(1)).iter().map(|r| r.case).collect();
+    assert_eq!(cases, [1, 4, 7]);
+
+    // A shard of another sweep file, or twice the same shard, is refused.
+    let manifest = shard_dir(2).join("sweep.json");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    std::fs::write(&manifest, text.replace("seed = 3", "seed = 5")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args(["sweep", "merge"])
+        .args(&dirs)
+        .arg("--out")
+        .arg(dir.path().join("bad"))
+        .output()
+        .unwrap();
+    fails_with(&out, &["shard-2", "different sweep file"]);
+    let out = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args(["sweep", "merge"])
+        .args([&dirs[0], &dirs[0]])
+        .arg("--out")
+        .arg(dir.path().join("bad"))
+        .output()
+        .unwrap();
+    fails_with(&out, &["also in", "overlapping shards"]);
+}
+
+#[test]
+fn the_parquet_table_reads_back_equal_to_the_csv() {
+    use arrow::array::{Array, BooleanArray, Float64Array, StringArray, UInt64Array};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let dir = tempfile::tempdir().unwrap();
+    let s = sweep_of(&smoke_text()).unwrap();
+    sweep::run(&s, &opts(dir.path(), 2, Shard::ALL)).unwrap();
+    let file = std::fs::File::open(dir.path().join("results.parquet")).unwrap();
+    let batches: Vec<_> = ParquetRecordBatchReaderBuilder::try_new(file)
+        .unwrap()
+        .build()
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let batch = arrow::compute::concat_batches(&batches[0].schema(), &batches).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let schema = batch.schema();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    assert_eq!(names, header);
+    assert_eq!(batch.num_rows(), 8);
+    for name in ["case", "physics.friction", "peak_lateral_force_n", "success", "variant"] {
+        assert!(names.contains(&name), "no column {name}");
+    }
+    // Every number, flag and text of the Parquet file is the CSV's (the description holds a
+    // comma, so the CSV is read by the column's position from the end after it).
+    let records = read_records(&dir.path().join("summaries.jsonl")).unwrap();
+    let mut records = records;
+    records.sort_by_key(|r| r.case);
+    let col = |n: &str| batch.column(names.iter().position(|c| *c == n).unwrap()).clone();
+    let cases = col("case");
+    let cases = cases.as_any().downcast_ref::<UInt64Array>().unwrap();
+    let lateral = col("peak_lateral_force_n");
+    let lateral = lateral.as_any().downcast_ref::<Float64Array>().unwrap();
+    let success = col("success");
+    let success = success.as_any().downcast_ref::<BooleanArray>().unwrap();
+    let variant = col("variant");
+    let variant = variant.as_any().downcast_ref::<StringArray>().unwrap();
+    for (i, r) in records.iter().enumerate() {
+        let s = r.summary.as_ref().unwrap();
+        assert_eq!(cases.value(i) as usize, r.case);
+        assert_eq!(lateral.value(i), s["peak_lateral_force_n"].as_f64().unwrap());
+        assert_eq!(success.value(i), s["success"].as_bool().unwrap());
+        assert_eq!(Some(variant.value(i)), r.params.first().map(|p| match &p.1 {
+            ParamValue::Text(t) => t.as_str(),
+            ParamValue::Number(_) => "",
+        }));
+        assert!(!lateral.is_null(i));
+    }
+}
+
+#[test]
+fn a_cluster_scheduler_assigns_the_shard_through_the_environment() {
+    let env = |vars: &'static [(&'static str, &'static str)]| {
+        move |k: &str| vars.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string())
+    };
+    let slurm = env(&[
+        ("SLURM_ARRAY_TASK_ID", "7"),
+        ("SLURM_ARRAY_TASK_MIN", "5"),
+        ("SLURM_ARRAY_TASK_COUNT", "4"),
+    ]);
+    assert_eq!(
+        Shard::from_env(slurm, None).unwrap(),
+        Some(Shard { index: 2, count: 4 })
+    );
+    let k8s = env(&[("JOB_COMPLETION_INDEX", "3")]);
+    assert_eq!(
+        Shard::from_env(k8s, Some(16)).unwrap(),
+        Some(Shard { index: 3, count: 16 })
+    );
+    assert!(
+        Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "3")]), None)
+            .unwrap_err()
+            .contains("--shards")
+    );
+    assert!(Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "16")]), Some(16)).is_err());
+    assert_eq!(Shard::from_env(env(&[]), None).unwrap(), None);
+    assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
+    assert!(Shard::parse("3/3").is_err() && Shard::parse("x").is_err());
+}
