@@ -240,7 +240,63 @@ pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>> {
             )?);
         }
     }
+    written.push(log_rrd(&out.join("sweep.rrd"), &t, &d)?);
     Ok(written)
+}
+
+/// The metrics that go into the sweep's recording, one time series per variant each.
+const RRD_METRICS: [&str; 5] = [
+    "success",
+    "peak_lateral_force_n",
+    "peak_contact_force_n",
+    "max_insertion_depth_m",
+    "e_K_final",
+];
+
+/// The sweep as one recording beside the runs': on the `case` timeline, each metric of each
+/// case under `sweep/<variant>/<metric>`, one time-series view per metric with a series per
+/// variant.
+fn log_rrd(path: &Path, t: &Table, d: &Data) -> Result<PathBuf> {
+    use rerun::blueprint::{Blueprint, Grid, TimePanel, TimeSeriesView};
+    let views: Vec<_> = RRD_METRICS
+        .iter()
+        .map(|m| {
+            TimeSeriesView::new(*m)
+                .with_contents(
+                    d.groups
+                        .iter()
+                        .map(|g| format!("sweep/{}/{m}", file_stem(g))),
+                )
+                .into()
+        })
+        .collect();
+    let blueprint =
+        Blueprint::new(Grid::new(views)).with_time_panel(TimePanel::new().with_timeline("case"));
+    let rec = rerun::RecordingStreamBuilder::new("cdsim-sweep")
+        .with_blueprint(blueprint)
+        .save(path)
+        .map_err(|e| Error::record(path, e))?;
+    let col = |n: &str| t.columns.iter().position(|c| c == n);
+    let case = col("case");
+    for (row, (g, _, _)) in t.rows.iter().zip(&d.rows) {
+        if let Some(Cell::Number(c)) = case.map(|j| &row[j]) {
+            rec.set_time_sequence("case", *c as i64);
+        }
+        for m in RRD_METRICS {
+            let v = match col(m).map(|j| &row[j]) {
+                Some(Cell::Number(x)) => *x,
+                Some(Cell::Bool(b)) => f64::from(u8::from(*b)),
+                _ => continue,
+            };
+            rec.log(
+                format!("sweep/{}/{m}", file_stem(g)),
+                &rerun::Scalars::single(v),
+            )
+            .map_err(|e| Error::record(path, e))?;
+        }
+    }
+    rec.flush_blocking().map_err(|e| Error::record(path, e))?;
+    Ok(path.to_owned())
 }
 
 type DrawResult = std::result::Result<(), String>;
@@ -271,14 +327,27 @@ fn line_plot<DB: DrawingBackend>(
 ) -> DrawResult {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let y = |p: &Point| if what == "success" { p.success_rate } else { p.lateral_n };
+    let y = |p: &Point| {
+        if what == "success" {
+            p.success_rate
+        } else {
+            p.lateral_n
+        }
+    };
     let all: Vec<&Point> = curves.values().flatten().collect();
     let (x0, x1) = all
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.x), b.max(p.x)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.x), b.max(p.x))
+        });
     let pad = ((x1 - x0) * 0.05).max(1e-12);
     let top = y_max.unwrap_or_else(|| {
-        all.iter().map(|p| y(p)).filter(|v| v.is_finite()).fold(0.0, f64::max) * 1.15 + 1e-9
+        all.iter()
+            .map(|p| y(p))
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max)
+            * 1.15
+            + 1e-9
     });
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("{y_label} vs {param}"), ("sans-serif", 22))
@@ -305,15 +374,24 @@ fn line_plot<DB: DrawingBackend>(
         let label = if n.iter().all(|&v| v == n[0]) {
             format!("{group} ({} runs per point)", n[0])
         } else {
-            format!("{group} ({}–{} runs per point)", n.iter().min().unwrap_or(&0), n.iter().max().unwrap_or(&0))
+            format!(
+                "{group} ({}–{} runs per point)",
+                n.iter().min().unwrap_or(&0),
+                n.iter().max().unwrap_or(&0)
+            )
         };
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
             .map_err(e)?
             .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
         chart
-            .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, color.filled())))
+            .draw_series(
+                pts.iter()
+                    .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+            )
             .map_err(e)?;
     }
     chart
@@ -348,42 +426,52 @@ fn heat_map<DB: DrawingBackend>(
         .margin(14)
         .x_label_area_size(44)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .build_cartesian_2d(
+            (0..nx.saturating_sub(1)).into_segmented(),
+            (0..ny.saturating_sub(1)).into_segmented(),
+        )
         .map_err(e)?;
-    let (xl, yl) = (xs.clone(), ys.clone());
+    let label = |v: &[f64], s: &SegmentValue<usize>| match s {
+        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
+            v.get(*i).map_or(String::new(), |x| format!("{x}"))
+        }
+        SegmentValue::Last => String::new(),
+    };
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc(p1)
         .y_desc(p2)
-        .x_labels(nx.min(10))
-        .y_labels(ny.min(10))
-        .x_label_formatter(&move |v| {
-            xl.get(*v as usize).map_or(String::new(), |x| format!("{x:.3e}"))
-        })
-        .y_label_formatter(&move |v| {
-            yl.get(*v as usize).map_or(String::new(), |y| format!("{y:.3e}"))
-        })
+        .x_labels(nx)
+        .y_labels(ny)
+        .x_label_formatter(&|s| label(&xs, s))
+        .y_label_formatter(&|s| label(&ys, s))
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(e)?;
-    let index = |v: &[f64], x: f64| v.iter().position(|&u| u == x).unwrap_or(0) as f64;
+    let index = |v: &[f64], x: f64| v.iter().position(|&u| u == x).unwrap_or(0);
     chart
         .draw_series(cells.iter().map(|&(x, y, n, ok)| {
             let r = ok as f64 / n as f64;
             let (i, j) = (index(&xs, x), index(&ys, y));
             // Red (0) to green (1).
             let c = RGBColor((215.0 * (1.0 - r)) as u8 + 30, (180.0 * r) as u8 + 40, 60);
-            Rectangle::new([(i, j), (i + 1.0, j + 1.0)], c.filled())
+            Rectangle::new(
+                [
+                    (SegmentValue::Exact(i), SegmentValue::Exact(j)),
+                    (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1)),
+                ],
+                c.filled(),
+            )
         }))
         .map_err(e)?;
     chart
         .draw_series(cells.iter().map(|&(x, y, n, ok)| {
             let (i, j) = (index(&xs, x), index(&ys, y));
             Text::new(
-                format!("{:.0} % ({n})", 100.0 * ok as f64 / n as f64),
-                (i + 0.2, j + 0.55),
-                ("sans-serif", 14).into_font().color(&WHITE),
+                format!("{:.0} % of {n}", 100.0 * ok as f64 / n as f64),
+                (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
+                ("sans-serif", 15).into_font().color(&WHITE),
             )
         }))
         .map_err(e)?;

@@ -33,11 +33,12 @@ fn the_slurm_array_script_shards_the_sweep_and_the_shards_merge_whole() {
         assert!(t.wait().unwrap().success());
     }
     for i in 0..3 {
-        let cases: Vec<usize> = read_records(&out.join(format!("shard-{}/summaries.jsonl", 10 + i)))
-            .unwrap()
-            .iter()
-            .map(|r| r.case)
-            .collect();
+        let cases: Vec<usize> =
+            read_records(&out.join(format!("shard-{}/summaries.jsonl", 10 + i)))
+                .unwrap()
+                .iter()
+                .map(|r| r.case)
+                .collect();
         let mut cases = cases;
         cases.sort();
         let expected: Vec<usize> = (0..8).filter(|c| c % 3 == i).collect();
@@ -50,12 +51,23 @@ fn the_slurm_array_script_shards_the_sweep_and_the_shards_merge_whole() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(merged.status.success(), "{}", String::from_utf8_lossy(&merged.stderr));
+    assert!(
+        merged.status.success(),
+        "{}",
+        String::from_utf8_lossy(&merged.stderr)
+    );
     let rows = read_records(&out.join("summaries.jsonl")).unwrap();
-    assert_eq!(rows.iter().map(|r| r.case).collect::<Vec<_>>(), (0..8).collect::<Vec<_>>());
+    assert_eq!(
+        rows.iter().map(|r| r.case).collect::<Vec<_>>(),
+        (0..8).collect::<Vec<_>>()
+    );
     assert!(out.join("results.parquet").exists() && out.join("results.csv").exists());
     // Outside an array task the script says what it needs.
-    let bare = Command::new("bash").arg(&script).env_remove("SLURM_ARRAY_TASK_ID").output().unwrap();
+    let bare = Command::new("bash")
+        .arg(&script)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .output()
+        .unwrap();
     assert!(!bare.status.success());
     assert!(String::from_utf8_lossy(&bare.stderr).contains("Slurm array task"));
 }

@@ -94,7 +94,9 @@ fn a_bad_case_is_refused_before_any_case_runs() {
         "\"physics.friction\" = [0.2, -1.0]",
     );
     let s = sweep_of(&bad).unwrap();
-    let e = sweep::run(&s, &opts(&out, 2, Shard::ALL)).unwrap_err().to_string();
+    let e = sweep::run(&s, &opts(&out, 2, Shard::ALL))
+        .unwrap_err()
+        .to_string();
     // Case 2: the first variant's second friction, its first sample.
     for needle in ["edited.toml", "case 2", "physics.friction = -1", "friction"] {
         assert!(e.contains(needle), "`{needle}` not in: {e}");
@@ -121,7 +123,10 @@ fn numbers_do_not_depend_on_the_thread_count_and_an_interrupted_sweep_resumes() 
     let r2 = sweep::run(&s, &opts(&two, 2, Shard::ALL)).unwrap();
     assert_eq!((r1.ran, r2.ran), (8, 8));
     let full = numbers(read_records(&one.join("summaries.jsonl")).unwrap());
-    assert_eq!(full, numbers(read_records(&two.join("summaries.jsonl")).unwrap()));
+    assert_eq!(
+        full,
+        numbers(read_records(&two.join("summaries.jsonl")).unwrap())
+    );
     assert!(full.iter().all(|r| r.error.is_none()));
 
     // Interrupted after three cases, the fourth cut off mid-line.
@@ -147,7 +152,9 @@ fn numbers_do_not_depend_on_the_thread_count_and_an_interrupted_sweep_resumes() 
 
     // The same folder refuses another sweep.
     let other = sweep_of(&smoke_text().replace("seed = 3", "seed = 9")).unwrap();
-    let e = sweep::run(&other, &opts(&two, 2, Shard::ALL)).unwrap_err().to_string();
+    let e = sweep::run(&other, &opts(&two, 2, Shard::ALL))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("another sweep"), "{e}");
 }
 
@@ -157,7 +164,12 @@ fn shards_run_as_three_processes_and_merged_equal_the_unsharded_run() {
     let file = assets().join("sweeps/smoke.toml");
     let whole = dir.path().join("whole");
     let st = Command::new(env!("CARGO_BIN_EXE_cdsim"))
-        .args(["sweep", file.to_str().unwrap(), "--out", whole.to_str().unwrap()])
+        .args([
+            "sweep",
+            file.to_str().unwrap(),
+            "--out",
+            whole.to_str().unwrap(),
+        ])
         .status()
         .unwrap();
     assert!(st.success());
@@ -184,7 +196,11 @@ fn shards_run_as_three_processes_and_merged_equal_the_unsharded_run() {
         .arg(&merged)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let rows = |d: &Path| numbers(read_records(&d.join("summaries.jsonl")).unwrap());
     assert_eq!(rows(&merged), rows(&whole));
     assert_eq!(rows(&merged).len(), 8);
@@ -235,7 +251,13 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
     let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
     assert_eq!(names, header);
     assert_eq!(batch.num_rows(), 8);
-    for name in ["case", "physics.friction", "peak_lateral_force_n", "success", "variant"] {
+    for name in [
+        "case",
+        "physics.friction",
+        "peak_lateral_force_n",
+        "success",
+        "variant",
+    ] {
         assert!(names.contains(&name), "no column {name}");
     }
     // Every number, flag and text of the Parquet file is the CSV's (the description holds a
@@ -243,7 +265,11 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
     let records = read_records(&dir.path().join("summaries.jsonl")).unwrap();
     let mut records = records;
     records.sort_by_key(|r| r.case);
-    let col = |n: &str| batch.column(names.iter().position(|c| *c == n).unwrap()).clone();
+    let col = |n: &str| {
+        batch
+            .column(names.iter().position(|c| *c == n).unwrap())
+            .clone()
+    };
     let cases = col("case");
     let cases = cases.as_any().downcast_ref::<UInt64Array>().unwrap();
     let lateral = col("peak_lateral_force_n");
@@ -255,20 +281,88 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
     for (i, r) in records.iter().enumerate() {
         let s = r.summary.as_ref().unwrap();
         assert_eq!(cases.value(i) as usize, r.case);
-        assert_eq!(lateral.value(i), s["peak_lateral_force_n"].as_f64().unwrap());
+        assert_eq!(
+            lateral.value(i),
+            s["peak_lateral_force_n"].as_f64().unwrap()
+        );
         assert_eq!(success.value(i), s["success"].as_bool().unwrap());
-        assert_eq!(Some(variant.value(i)), r.params.first().map(|p| match &p.1 {
-            ParamValue::Text(t) => t.as_str(),
-            ParamValue::Number(_) => "",
-        }));
+        assert_eq!(
+            Some(variant.value(i)),
+            r.params.first().map(|p| match &p.1 {
+                ParamValue::Text(t) => t.as_str(),
+                ParamValue::Number(_) => "",
+            })
+        );
         assert!(!lateral.is_null(i));
+    }
+
+    // The plots of the same folder: their numbers counted here from the records, the files
+    // what their extensions say, and the sweep's recording decodable with one series per variant.
+    let files = cdsim::plot::plot_dir(dir.path()).unwrap();
+    let table = cdsim::sweep::table::Table::of(&records);
+    let curves = cdsim::plot::curves(&table, "physics.friction");
+    for (variant, points) in &curves {
+        for p in points {
+            let runs: Vec<&CaseRecord> = records
+                .iter()
+                .filter(|r| {
+                    r.params[0].1 == ParamValue::Text(variant.clone())
+                        && number(&r.params[1]) == p.x
+                })
+                .collect();
+            let ok = runs
+                .iter()
+                .filter(|r| r.summary.as_ref().unwrap()["success"] == true)
+                .count();
+            assert_eq!(
+                (p.n, p.success_rate),
+                (runs.len(), ok as f64 / runs.len() as f64)
+            );
+        }
+    }
+    assert_eq!(curves.len(), 2);
+    let png = files
+        .iter()
+        .find(|f| f.ends_with("plots/success_vs_physics_friction.png"))
+        .unwrap();
+    assert_eq!(&std::fs::read(png).unwrap()[..4], b"\x89PNG");
+    let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
+    assert!(
+        svg.contains("<svg") && svg.contains("cds_cms"),
+        "{}",
+        &svg[..200.min(svg.len())]
+    );
+    let rrd = files.iter().find(|f| f.ends_with("sweep.rrd")).unwrap();
+    let reader = std::io::BufReader::new(std::fs::File::open(rrd).unwrap());
+    let mut entities = std::collections::BTreeSet::new();
+    for msg in rerun::external::re_log_encoding::DecoderApp::decode_lazy(reader) {
+        if let rerun::log::LogMsg::ArrowMsg(store, arrow) = msg.expect("decodable")
+            && store.is_recording()
+        {
+            let c = rerun::log::Chunk::from_arrow_msg(&arrow).unwrap();
+            let entity = c.entity_path().to_string();
+            if entity.starts_with("/sweep/") {
+                assert!(c.timelines().contains_key(&"case".into()), "{entity}");
+                entities.insert(entity);
+            }
+        }
+    }
+    for v in ["cds_cms", "cms_only"] {
+        assert!(
+            entities.contains(&format!("/sweep/{v}/peak_lateral_force_n")),
+            "{entities:?}"
+        );
     }
 }
 
 #[test]
 fn a_cluster_scheduler_assigns_the_shard_through_the_environment() {
     let env = |vars: &'static [(&'static str, &'static str)]| {
-        move |k: &str| vars.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string())
+        move |k: &str| {
+            vars.iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        }
     };
     let slurm = env(&[
         ("SLURM_ARRAY_TASK_ID", "7"),
@@ -282,7 +376,10 @@ fn a_cluster_scheduler_assigns_the_shard_through_the_environment() {
     let k8s = env(&[("JOB_COMPLETION_INDEX", "3")]);
     assert_eq!(
         Shard::from_env(k8s, Some(16)).unwrap(),
-        Some(Shard { index: 3, count: 16 })
+        Some(Shard {
+            index: 3,
+            count: 16
+        })
     );
     assert!(
         Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "3")]), None)

@@ -41,8 +41,14 @@ impl Shard {
         let (i, n) = s
             .split_once('/')
             .ok_or_else(|| format!("--shard {s:?}: write I/N, e.g. 0/4"))?;
-        let index: usize = i.trim().parse().map_err(|_| format!("--shard {s:?}: I is not a number"))?;
-        let count: usize = n.trim().parse().map_err(|_| format!("--shard {s:?}: N is not a number"))?;
+        let index: usize = i
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard {s:?}: I is not a number"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard {s:?}: N is not a number"))?;
         Self::new(index, count).map_err(|m| format!("--shard {s:?}: {m}"))
     }
 
@@ -63,7 +69,11 @@ impl Shard {
     ) -> std::result::Result<Option<Self>, String> {
         let num = |name: &str| -> std::result::Result<Option<usize>, String> {
             get(name)
-                .map(|v| v.trim().parse().map_err(|_| format!("{name}={v:?} is not a number")))
+                .map(|v| {
+                    v.trim()
+                        .parse()
+                        .map_err(|_| format!("{name}={v:?} is not a number"))
+                })
                 .transpose()
         };
         if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
@@ -74,11 +84,16 @@ impl Shard {
             let i = id
                 .checked_sub(min)
                 .ok_or("SLURM_ARRAY_TASK_ID is below SLURM_ARRAY_TASK_MIN")?;
-            return Self::new(i, n).map(Some).map_err(|m| format!("Slurm array: {m}"));
+            return Self::new(i, n)
+                .map(Some)
+                .map_err(|m| format!("Slurm array: {m}"));
         }
         if let Some(i) = num("JOB_COMPLETION_INDEX")? {
-            let n = count.ok_or("JOB_COMPLETION_INDEX is set: give the Job's completions as --shards N")?;
-            return Self::new(i, n).map(Some).map_err(|m| format!("Indexed Job: {m}"));
+            let n = count
+                .ok_or("JOB_COMPLETION_INDEX is set: give the Job's completions as --shards N")?;
+            return Self::new(i, n)
+                .map(Some)
+                .map_err(|m| format!("Indexed Job: {m}"));
         }
         Ok(None)
     }
@@ -196,7 +211,9 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     let pending: Vec<usize> = (0..sweep.cases.len())
         .filter(|&i| opts.shard.contains(i) && !done.contains(&i))
         .collect();
-    let in_shard = (0..sweep.cases.len()).filter(|&i| opts.shard.contains(i)).count();
+    let in_shard = (0..sweep.cases.len())
+        .filter(|&i| opts.shard.contains(i))
+        .count();
 
     let interrupt = Interrupt::install()?;
     let log = Mutex::new(
@@ -238,8 +255,7 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             }
             let case = &sweep.cases[i];
             let record = run_case(case, &scenarios[i], &interrupt, opts);
-            if record.summary.as_ref().and_then(|s| s.get("interrupted")) == Some(&true.into())
-            {
+            if record.summary.as_ref().and_then(|s| s.get("interrupted")) == Some(&true.into()) {
                 return; // not finished: the resumed sweep runs it again
             }
             if record.failed() {
@@ -278,7 +294,12 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     })
 }
 
-fn run_case(case: &Case, scenario: &Scenario, interrupt: &Interrupt, opts: &SweepOptions) -> CaseRecord {
+fn run_case(
+    case: &Case,
+    scenario: &Scenario,
+    interrupt: &Interrupt,
+    opts: &SweepOptions,
+) -> CaseRecord {
     let rrd = |i: usize| opts.out.join("rrd").join(format!("case-{i:05}.rrd"));
     let record_with = |path: PathBuf| -> Result<crate::summary::Summary> {
         if let Some(d) = path.parent() {
@@ -324,7 +345,9 @@ fn run_case(case: &Case, scenario: &Scenario, interrupt: &Interrupt, opts: &Swee
     {
         // The same case again, recorded: a run is deterministic, so it is the same run.
         if let Err(e) = record_with(rrd(case.index)) {
-            record.error.get_or_insert(format!("recording the failure: {e}"));
+            record
+                .error
+                .get_or_insert(format!("recording the failure: {e}"));
         }
     }
     record
@@ -376,7 +399,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Vec<CaseRecord>, usize)> {
             if let Some(other) = seen.insert(r.case, d.clone()) {
                 return Err(Error::Request {
                     path: d.clone(),
-                    message: format!("case {} is also in {}: overlapping shards", r.case, other.display()),
+                    message: format!(
+                        "case {} is also in {}: overlapping shards",
+                        r.case,
+                        other.display()
+                    ),
                 });
             }
             records.push(r);

@@ -8,7 +8,7 @@
 //! [set]                               # applied to every case
 //! "task.duration" = 8.0
 //!
-//! [grid]                              # every combination, in this order of paths
+//! [grid]                              # every combination (paths alphabetical, the last fastest)
 //! "physics.friction" = [0.2, 0.4, 0.8]
 //! "hole.clearance" = [1e-4, 2e-4, 4e-4]
 //!
@@ -67,9 +67,9 @@ impl Distribution {
             return Err(format!("draw.\"{field}\": parameters must be finite"));
         }
         match self {
-            Distribution::Uniform(_) if a > b => {
-                Err(format!("draw.\"{field}\": uniform needs low ≤ high, got [{a}, {b}]"))
-            }
+            Distribution::Uniform(_) if a > b => Err(format!(
+                "draw.\"{field}\": uniform needs low ≤ high, got [{a}, {b}]"
+            )),
             Distribution::Normal(_) if b < 0.0 => Err(format!(
                 "draw.\"{field}\": the standard deviation must be ≥ 0, got {b}"
             )),
@@ -172,8 +172,8 @@ impl Sweep {
     /// As [`Self::load`], from text; `path` names it and anchors `base`.
     pub fn from_toml(text: &str, path: impl Into<PathBuf>) -> Result<Self> {
         let path = path.into();
-        let spec: SweepSpec = toml::from_str(text)
-            .map_err(|e| fail(&path, e.to_string().trim_end().to_owned()))?;
+        let spec: SweepSpec =
+            toml::from_str(text).map_err(|e| fail(&path, e.to_string().trim_end().to_owned()))?;
         let base_path = if spec.base.is_absolute() {
             spec.base.clone()
         } else {
@@ -205,7 +205,10 @@ impl Sweep {
             .iter()
             .map(|c| {
                 let text = toml::to_string(&c.toml).map_err(|e| {
-                    fail(&self.path, format!("case {}: cannot write TOML: {e}", c.index))
+                    fail(
+                        &self.path,
+                        format!("case {}: cannot write TOML: {e}", c.index),
+                    )
                 })?;
                 Scenario::from_toml(&text, &self.base_path).map_err(|e| {
                     fail(
@@ -287,9 +290,8 @@ fn expand(spec: &SweepSpec, base: &toml::Table) -> std::result::Result<Vec<Case>
                 let mut params = Vec::new();
                 if let Some(v) = variant {
                     for (field, value) in &v.set {
-                        set_path(&mut toml, field, value.clone()).map_err(|m| {
-                            format!("variant {:?}: \"{field}\": {m}", v.label)
-                        })?;
+                        set_path(&mut toml, field, value.clone())
+                            .map_err(|m| format!("variant {:?}: \"{field}\": {m}", v.label))?;
                     }
                     params.push(("variant".to_owned(), ParamValue::Text(v.label.clone())));
                 }
@@ -355,7 +357,9 @@ pub fn set_path(
                 .ok_or_else(|| format!("{last:?}: an index is written [i]"))?;
             let array = table
                 .get_mut(name)
-                .ok_or_else(|| format!("{name} is not set in the base scenario, so [{i}] cannot be"))?
+                .ok_or_else(|| {
+                    format!("{name} is not set in the base scenario, so [{i}] cannot be")
+                })?
                 .as_array_mut()
                 .ok_or_else(|| format!("{name} is not an array"))?;
             let len = array.len();
