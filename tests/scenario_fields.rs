@@ -114,6 +114,7 @@ const CHANGES: &[Change] = &[
         Kinematic,
     ),
     change("controller.k_cms_bounds", "[390.0, 410.0]", Kinematic),
+    change("controller.posture_weight", "5.0", Kinematic),
     change(
         "stiffness.translational",
         "[300.0, 1000.0, 300.0]",

@@ -102,6 +102,10 @@ pub struct ControllerConfig {
     pub k_scales_b: Option<[f64; ARM_DOF]>,
     /// [min, max] of each k_cms (N·m/rad at a joint of scale 1).
     pub k_cms_bounds: [f64; 2],
+    /// λ of the posture term (1/s): in `cds_cms`, the null-space motion gets
+    /// λ N Nᵀ (q_rest − q) beside the CDS step N γ̇, pulling towards the rest posture (the start,
+    /// unless [`CdsController::set_posture_target`] names another). 0: the paper's controller.
+    pub posture_weight: f64,
 }
 
 impl Default for ControllerConfig {
@@ -121,6 +125,7 @@ impl Default for ControllerConfig {
             k_scales_a: None,
             k_scales_b: None,
             k_cms_bounds: [cms.k_min, cms.k_max],
+            posture_weight: 0.0,
         }
     }
 }
@@ -147,7 +152,15 @@ impl ControllerConfig {
         for (field, v) in fields {
             validate::positive(field, &[v])?;
         }
+        validate::finite("controller.posture_weight", &[self.posture_weight])?;
+        if self.posture_weight < 0.0 {
+            return Err(Error::Invalid {
+                field: "controller.posture_weight".into(),
+                message: format!("must be ≥ 0, got {}", self.posture_weight),
+            });
+        }
         for (field, gain) in [
+            ("controller.posture_weight", self.posture_weight),
             ("controller.k_ps", self.k_ps),
             ("controller.object_gain", self.object_gain),
             ("controller.relative_gain", self.relative_gain),
@@ -260,6 +273,8 @@ pub struct CdsController {
     config: ControllerConfig,
     cms: CmsProfile,
     q_ref: CellVector,
+    /// Where the posture term pulls (`controller.posture_weight`).
+    q_rest: CellVector,
     k_cms: [f64; 2],
     k_fixed: CellVector,
     limits: JointBounds,
@@ -286,6 +301,7 @@ impl CdsController {
             config,
             cms,
             q_ref: *q0,
+            q_rest: *q0,
             k_cms,
             k_fixed: *k_joint0,
             limits,
@@ -294,6 +310,14 @@ impl CdsController {
         let state = controller.cell.state(q0);
         cartesian_stiffness(&state.j_rel, &controller.k_joint(), None)?;
         Ok(controller)
+    }
+
+    /// The posture the posture term pulls towards (default: the start).
+    pub fn set_posture_target(&mut self, q_rest: &CellVector) -> Result<()> {
+        validate::finite("q_rest", q_rest.as_slice())?;
+        self.limits.contains("q_rest", q_rest)?;
+        self.q_rest = *q_rest;
+        Ok(())
     }
 
     /// The kinematic cell.
@@ -392,6 +416,11 @@ impl CdsController {
         }
         let gamma_dot = ydot.fixed_rows::<NULL_DIM>(0).into_owned();
         let mut null_qdot = tasks.null_basis * gamma_dot;
+        // The posture term: Eq. 12's third term becomes N (γ̇ + λ Nᵀ (q_rest − q)).
+        if cfg.mode == Mode::CdsCms && cfg.posture_weight > 0.0 {
+            let pull = (self.q_rest - self.q_ref) * cfg.posture_weight;
+            null_qdot += tasks.null_basis * (tasks.null_basis.transpose() * pull);
+        }
 
         // Joint limits (footnote 4): a push away from near limits inside the same null space, the
         // tasks slowed to the speed cap, and the null-space step cut to what the limits allow.

@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::events::InsertionEvents;
 use crate::metrics::control::ControlMetrics;
 use crate::metrics::insertion::InsertionMetrics;
+use crate::metrics::naturalness::Naturalness;
 use crate::observer::{Observer, Tick};
 use crate::plant::Plant;
 use crate::scenario::Scenario;
@@ -87,6 +88,7 @@ impl Run {
             start.q,
             self.controller.k_cms(),
         );
+        let mut naturalness = Naturalness::new(&self.scenario, start.q);
         let mut insertion = start.contact.is_some().then(|| {
             let axis = self.scenario.t_obj_hole().rotation * self.scenario.hole_axis();
             InsertionMetrics::new(start, axis, dt)
@@ -134,8 +136,9 @@ impl Run {
                 tip,
                 events: &events,
             };
-            let builtin: [Option<&mut dyn Observer>; 2] = [
+            let builtin: [Option<&mut dyn Observer>; 3] = [
                 Some(&mut control),
+                Some(&mut naturalness),
                 insertion.as_mut().map(|m| m as &mut dyn Observer),
             ];
             for o in builtin
@@ -164,6 +167,7 @@ impl Run {
         let mut summary = Summary::build(
             &info,
             &control,
+            naturalness.summary(),
             insertion.map(|m| m.summary),
             &self.final_state(),
             error,

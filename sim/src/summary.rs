@@ -11,6 +11,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::metrics::control::{ControlMetrics, TimeSeries};
 use crate::metrics::insertion::InsertionSummary;
+use crate::metrics::naturalness::NaturalnessSummary;
 use crate::metrics::regression::RegressionMetric;
 use crate::report::rows;
 
@@ -73,6 +74,9 @@ pub struct Summary {
     /// The run was stopped by SIGINT or SIGTERM (then `error` says when).
     pub interrupted: bool,
     pub time_series: TimeSeries,
+    /// Posture change, joint-limit margin, manipulability, gravity effort (README, "Naturalness").
+    #[serde(flatten)]
+    pub naturalness: NaturalnessSummary,
     /// Insertion and contact metrics (physics plant only).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub physics: Option<InsertionSummary>,
@@ -230,6 +234,37 @@ impl fmt::Display for Summary {
             "largest joint excursion",
             format!("{:.1}°", self.max_joint_excursion_rad.to_degrees()),
         )?;
+        let n = &self.naturalness;
+        row(
+            f,
+            "posture change A / B",
+            format!(
+                "max {:.1}° / {:.1}°, RMS {:.1}° / {:.1}°",
+                n.posture_change_max_rad[0].to_degrees(),
+                n.posture_change_max_rad[1].to_degrees(),
+                n.posture_change_rms_rad[0].to_degrees(),
+                n.posture_change_rms_rad[1].to_degrees()
+            ),
+        )?;
+        row(
+            f,
+            "manipulability A / B",
+            format!(
+                "{:.4} → {:.4} / {:.4} → {:.4}",
+                n.manipulability_initial[0],
+                n.manipulability_final[0],
+                n.manipulability_initial[1],
+                n.manipulability_final[1]
+            ),
+        )?;
+        row(
+            f,
+            "joint-limit margin, gravity",
+            format!(
+                "margin min {:.3}, gravity effort ×{:.3} of the start's",
+                n.joint_limit_margin_min, n.gravity_effort_ratio
+            ),
+        )?;
         row(
             f,
             "joint limit active",
@@ -285,6 +320,7 @@ impl Summary {
     pub fn build(
         info: &RunInfo,
         m: &ControlMetrics,
+        naturalness: NaturalnessSummary,
         physics: Option<InsertionSummary>,
         last: &FinalState,
         error: Option<String>,
@@ -332,6 +368,7 @@ impl Summary {
             error,
             interrupted: false,
             time_series: m.series.clone(),
+            naturalness,
             physics,
             timing: Timing {
                 wall_time_s,

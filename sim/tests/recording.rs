@@ -99,6 +99,25 @@ fn physics_run_recording_holds_the_scene_and_matches_the_summary() {
         "{last:?} vs {}",
         v["e_K_final"]
     );
+    // The naturalness metrics, the summary's numbers at the last step.
+    for key in [
+        "posture_change_max_rad",
+        "manipulability_final",
+        "gravity_effort_ratio",
+    ] {
+        let logged = rows_f64(
+            &chunks,
+            &format!("metrics/naturalness/{key}"),
+            rerun::Scalars::descriptor_scalars(),
+        );
+        let (step, values) = logged.last().unwrap_or_else(|| panic!("no {key}"));
+        assert_eq!(*step, v["steps"].as_i64().unwrap());
+        let expected: Vec<f64> = match &v[key] {
+            serde_json::Value::Array(a) => a.iter().map(|x| x.as_f64().unwrap()).collect(),
+            x => vec![x.as_f64().unwrap()],
+        };
+        assert_eq!(values, &expected, "{key}");
+    }
 
     // The realised ellipsoid at that step: semi-axes = eigenvalues of K_c_final's translational
     // block × 1e-4 m per N/m.

@@ -4,4 +4,5 @@
 
 pub mod control;
 pub mod insertion;
+pub mod naturalness;
 pub mod regression;

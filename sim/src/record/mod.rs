@@ -371,6 +371,23 @@ impl Recorder {
                 .with_colors([DARK]),
             )
             .map_err(|e| Error::record(&self.path, e))?;
+        // The naturalness metrics of the run, at its last step (README, "Naturalness").
+        let n = &summary.naturalness;
+        for (name, values) in [
+            ("posture_change_max_rad", n.posture_change_max_rad.to_vec()),
+            ("posture_change_rms_rad", n.posture_change_rms_rad.to_vec()),
+            ("joint_limit_margin_min", vec![n.joint_limit_margin_min]),
+            ("manipulability_initial", n.manipulability_initial.to_vec()),
+            ("manipulability_final", n.manipulability_final.to_vec()),
+            ("gravity_effort_ratio", vec![n.gravity_effort_ratio]),
+        ] {
+            self.rec
+                .log(
+                    format!("metrics/naturalness/{name}"),
+                    &rerun::Scalars::new(values),
+                )
+                .map_err(|e| Error::record(&self.path, e))?;
+        }
         for w in &summary.warnings {
             self.event(now, "WARN", w)?;
         }
