@@ -125,6 +125,23 @@ pub fn stiffness_update(
     active: &[bool; Y_DIM],
     damping: f64,
 ) -> (SMatrix<f64, Y_DIM, 1>, f64) {
+    stiffness_update_with_prior(j_y, rhs, active, damping, 0.0, &SMatrix::zeros())
+}
+
+/// [`stiffness_update`] with a prior on the null-space velocities, the posture term of
+/// `controller.posture_weight` (w):
+/// ẏ = argmin ‖J_y ẏ − r‖² + λ_d‖ẏ‖² + w Σᵢ ‖J_y,i‖² (γ̇ᵢ − γ̇ᵢ*)², all in the column-scaled
+/// variables, so that a deviation from the wanted γ̇* costs what it would do to K_c and w is
+/// dimensionless. The k̇_cms are not in the prior: CMS keeps reducing e_K whatever posture is
+/// held. w = 0 is [`stiffness_update`] to the bit.
+pub fn stiffness_update_with_prior(
+    j_y: &StiffnessJacobian,
+    rhs: &SymVec,
+    active: &[bool; Y_DIM],
+    damping: f64,
+    weight: f64,
+    target: &SMatrix<f64, Y_DIM, 1>,
+) -> (SMatrix<f64, Y_DIM, 1>, f64) {
     let mut scale = [0.0; Y_DIM];
     let mut a = *j_y;
     for i in 0..Y_DIM {
@@ -141,7 +158,13 @@ pub fn stiffness_update(
             normal[(i, i)] += damping;
         }
     }
-    let b = a.transpose() * rhs;
+    let mut b = a.transpose() * rhs;
+    if weight > 0.0 {
+        for i in (0..NULL_DIM).filter(|&i| scale[i] != 0.0) {
+            normal[(i, i)] += weight;
+            b[i] += weight * target[i] / scale[i];
+        }
+    }
     // The Cholesky pivots L_ii² of an SPD matrix lie between its extreme eigenvalues, so their
     // ratio is a lower bound of κ(AᵀA + λI) (exact eigenvalues cost a fifth of the tick).
     let (z, cond) = match normal.cholesky() {

@@ -102,9 +102,10 @@ pub struct ControllerConfig {
     pub k_scales_b: Option<[f64; ARM_DOF]>,
     /// [min, max] of each k_cms (N·m/rad at a joint of scale 1).
     pub k_cms_bounds: [f64; 2],
-    /// λ of the posture term (1/s): in `cds_cms`, the null-space motion gets
-    /// λ N Nᵀ (q_rest − q) beside the CDS step N γ̇, pulling towards the rest posture (the start,
-    /// unless [`CdsController::set_posture_target`] names another). 0: the paper's controller.
+    /// w of the posture term (dimensionless): in `cds_cms`, Eq. 10's least squares also asks the
+    /// null-space velocities for γ̇* = Nᵀ (q_rest − q) / (1 s), a return to the rest posture (the
+    /// start, unless [`CdsController::set_posture_target`] names another) with weight w against
+    /// the stiffness error ([`crate::cds::stiffness_update_with_prior`]). 0: the paper's controller.
     pub posture_weight: f64,
 }
 
@@ -160,7 +161,6 @@ impl ControllerConfig {
             });
         }
         for (field, gain) in [
-            ("controller.posture_weight", self.posture_weight),
             ("controller.k_ps", self.k_ps),
             ("controller.object_gain", self.object_gain),
             ("controller.relative_gain", self.relative_gain),
@@ -410,17 +410,30 @@ impl CdsController {
                 &e_s,
                 cfg.k_ps,
             );
-            let (y, cond) = cds::stiffness_update(&j_y, &rhs, &active, cfg.stiffness_damping);
+            // The posture term: γ̇* = Nᵀ (q_rest − q) / (1 s), held with weight w in Eq. 10's
+            // least squares.
+            let mut target = nalgebra::SVector::<f64, Y_DIM>::zeros();
+            if cfg.mode == Mode::CdsCms && cfg.posture_weight > 0.0 {
+                let back = tasks.null_basis.transpose() * (self.q_rest - self.q_ref);
+                target.fixed_rows_mut::<NULL_DIM>(0).copy_from(&back);
+            }
+            let (y, cond) = cds::stiffness_update_with_prior(
+                &j_y,
+                &rhs,
+                &active,
+                cfg.stiffness_damping,
+                if cfg.mode == Mode::CdsCms {
+                    cfg.posture_weight
+                } else {
+                    0.0
+                },
+                &target,
+            );
             ydot = y;
             stiffness_condition = cond;
         }
         let gamma_dot = ydot.fixed_rows::<NULL_DIM>(0).into_owned();
         let mut null_qdot = tasks.null_basis * gamma_dot;
-        // The posture term: Eq. 12's third term becomes N (γ̇ + λ Nᵀ (q_rest − q)).
-        if cfg.mode == Mode::CdsCms && cfg.posture_weight > 0.0 {
-            let pull = (self.q_rest - self.q_ref) * cfg.posture_weight;
-            null_qdot += tasks.null_basis * (tasks.null_basis.transpose() * pull);
-        }
 
         // Joint limits (footnote 4): a push away from near limits inside the same null space, the
         // tasks slowed to the speed cap, and the null-space step cut to what the limits allow.

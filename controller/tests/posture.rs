@@ -1,6 +1,7 @@
-//! The posture term (`controller.posture_weight`, λ): Eq. 12's third term becomes
-//! N (γ̇ + λ Nᵀ (q_rest − q)). Pinned where CDS has nothing to do (K_des = K_c, e_s = 0, no task
-//! motion), so the whole null-space step is the pull.
+//! The posture term (`controller.posture_weight`, w): Eq. 10's least squares also asks the
+//! null-space velocities for γ̇* = Nᵀ (q_rest − q) / (1 s). Checked against an independent
+//! stacked least-squares solve, and in the controller where CDS has nothing to do (K_des = K_c,
+//! e_s = 0, no task motion): no motion at w = 0, the whole way back as w grows.
 
 mod common;
 
@@ -21,11 +22,11 @@ fn q0() -> CellVector {
 }
 
 /// One tick at `q` with K_des the K_c there and the task targets where the arms are.
-fn step(lambda: f64, q: &CellVector, rest: &CellVector) -> (CellVector, CellVector) {
+fn step(weight: f64, q: &CellVector, rest: &CellVector) -> (CellVector, CellVector) {
     let cell = common::cell();
     let config = ControllerConfig {
         mode: Mode::CdsCms,
-        posture_weight: lambda,
+        posture_weight: weight,
         ..Default::default()
     };
     let k0 = CmsProfile::default().joint_stiffness(&[800.0, 800.0]);
@@ -44,12 +45,59 @@ fn step(lambda: f64, q: &CellVector, rest: &CellVector) -> (CellVector, CellVect
     };
     let out = c.tick(&input).unwrap();
     let n = prioritized_velocity(&s, &Vector3::zeros(), &Vector6::zeros(), 1e-6).null_basis;
-    let expected = n * (n.transpose() * ((rest - q) * lambda));
-    (out.qdot_cmd, expected)
+    // Where a dominant posture prior goes: N Nᵀ (q_rest − q) per second.
+    let back = n * (n.transpose() * (rest - q));
+    (out.qdot_cmd, back)
 }
 
 #[test]
-fn the_posture_term_is_lambda_times_the_null_space_projection_of_the_way_back() {
+fn the_posture_prior_is_the_stacked_least_squares_solution() {
+    use cdsim_controller::cds::{NULL_DIM, Y_DIM, stiffness_update_with_prior};
+    use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+    let j_y = SMatrix::<f64, 21, Y_DIM>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0)
+        + SMatrix::<f64, 21, Y_DIM>::from_fn(
+            |i, j| if i == j { 10f64.powi(j as i32) } else { 0.0 },
+        );
+    let r = SVector::<f64, 21>::from_fn(|i, _| (i as f64).sin());
+    let target = SVector::<f64, Y_DIM>::from_fn(|i, _| {
+        if i < NULL_DIM {
+            0.1 * i as f64 - 0.2
+        } else {
+            0.0
+        }
+    });
+    let (damping, w) = (1e-3, 0.7);
+    let (y, _) = stiffness_update_with_prior(&j_y, &r, &[true; Y_DIM], damping, w, &target);
+    // [A; √λ_d I; √w E_γ] z = [r; 0; √w t/c], A = J_y diag(c), c_i = 1/‖J_y,i‖, ẏ = c ∘ z.
+    let c: Vec<f64> = (0..Y_DIM).map(|i| 1.0 / j_y.column(i).norm()).collect();
+    let rows = 21 + Y_DIM + NULL_DIM;
+    let mut m = DMatrix::<f64>::zeros(rows, Y_DIM);
+    let mut b = DVector::<f64>::zeros(rows);
+    for j in 0..Y_DIM {
+        for i in 0..21 {
+            m[(i, j)] = j_y[(i, j)] * c[j];
+        }
+        m[(21 + j, j)] = damping.sqrt();
+    }
+    for i in 0..21 {
+        b[i] = r[i];
+    }
+    for k in 0..NULL_DIM {
+        m[(21 + Y_DIM + k, k)] = w.sqrt();
+        b[21 + Y_DIM + k] = w.sqrt() * target[k] / c[k];
+    }
+    let z = m.svd(true, true).solve(&b, 1e-14).unwrap();
+    for i in 0..Y_DIM {
+        assert_relative_eq!(y[i], z[i] * c[i], max_relative = 1e-8, epsilon = 1e-12);
+    }
+    // w = 0 is the paper's update to the bit.
+    let (y0, _) = stiffness_update_with_prior(&j_y, &r, &[true; Y_DIM], damping, 0.0, &target);
+    let (paper, _) = cdsim_controller::cds::stiffness_update(&j_y, &r, &[true; Y_DIM], damping);
+    assert_eq!(y0, paper);
+}
+
+#[test]
+fn the_posture_term_brings_the_arms_back_and_nothing_moves_without_it() {
     let rest = q0();
     let mut q = rest;
     for (i, d) in [0.05, -0.04, 0.03, 0.02, -0.05, 0.04, 0.03]
@@ -59,25 +107,25 @@ fn the_posture_term_is_lambda_times_the_null_space_projection_of_the_way_back() 
         q[i] += d;
         q[7 + i] -= d;
     }
-    let (qdot, expected) = step(5.0, &q, &rest);
+    // With everything else at rest, a dominant prior is the whole way back in 1 s.
+    let (qdot, back) = step(1e9, &q, &rest);
     assert!(
-        expected.norm() > 1e-3,
+        back.norm() > 1e-3,
         "the pull must be measurable: {}",
-        expected.norm()
+        back.norm()
     );
-    assert_relative_eq!(qdot, expected, epsilon = 1e-6 * expected.norm().max(1.0));
-    // λ = 0 is the paper's controller: nothing moves here.
+    assert_relative_eq!(qdot, back, epsilon = 1e-6 * back.norm());
+    // A moderate one goes part of the way, in that direction.
+    let (part, _) = step(0.3, &q, &rest);
+    assert!(part.dot(&back) > 0.0 && part.norm() < back.norm());
+    // w = 0 is the paper's controller: nothing moves here.
     let (still, _) = step(0.0, &q, &rest);
-    assert!(
-        still.norm() < 1e-6 * expected.norm().max(1.0),
-        "{}",
-        still.norm()
-    );
+    assert!(still.norm() < 1e-6 * back.norm(), "{}", still.norm());
 }
 
 #[test]
-fn a_negative_or_unstable_posture_weight_is_refused_by_name() {
-    for bad in [-1.0, f64::NAN, 2000.0] {
+fn a_negative_or_nan_posture_weight_is_refused_by_name() {
+    for bad in [-1.0, f64::NAN] {
         let config = ControllerConfig {
             posture_weight: bad,
             ..Default::default()

@@ -123,10 +123,15 @@ enum Command {
         #[command(flatten)]
         args: Option<SweepArgs>,
     },
-    /// Plot a sweep's results (DIR/plots/*.png and *.svg).
+    /// Plot a sweep's results (DIR/plots/*.png and *.svg); with --front, the naturalness front
+    /// of several posture sweeps (assets/sweeps/posture_front_*.toml) in one picture.
     Plot {
-        /// A sweep's output folder.
-        dir: PathBuf,
+        /// Sweep output folders (one, or one per experiment with --front).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Draw e_K against posture change into FRONT.png and FRONT.svg.
+        #[arg(long)]
+        front: Option<PathBuf>,
     },
     /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
     Inspect {
@@ -353,8 +358,15 @@ fn dispatch(command: Command) -> Result<()> {
             (None, Some(args)) => sweep(args)?,
             (None, None) => anyhow::bail!("cdsim sweep FILE --out DIR, or cdsim sweep merge"),
         },
-        Command::Plot { dir } => {
-            for p in cdsim::plot::plot_dir(&dir)? {
+        Command::Plot { dirs, front } => {
+            let files = match (&front, &dirs[..]) {
+                (Some(stem), _) => cdsim::plot::front(&dirs, stem)?,
+                (None, [dir]) => cdsim::plot::plot_dir(dir)?,
+                (None, _) => {
+                    anyhow::bail!("cdsim plot DIR takes one folder (several with --front)")
+                }
+            };
+            for p in files {
                 emit(&format!("{}\n", p.display()))?;
             }
         }

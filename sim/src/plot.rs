@@ -13,7 +13,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::sweep::table::{self, Cell, Table};
+use crate::sweep::ParamValue;
+use crate::sweep::table::{self, CaseRecord, Cell, Table};
 
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 const PALETTE: [RGBColor; 6] = [
@@ -474,6 +475,152 @@ fn heat_map<DB: DrawingBackend>(
                 ("sans-serif", 15).into_font().color(&WHITE),
             )
         }))
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// The paper's reported e_K (Section IV): hole_y 27 %, hole_x 30 %; its posture change is shown
+/// only in photographs (Fig. 4 and 7), so the plot draws these as levels, not points.
+pub const PAPER_E_K: [(&str, f64); 2] = [("hole_y", 0.27), ("hole_x", 0.30)];
+
+/// One point of a naturalness front: (largest joint change of either arm, deg; final e_K).
+pub fn front_points(records: &[CaseRecord], variant: &str) -> Vec<(f64, f64)> {
+    let mut pts: Vec<(f64, f64)> = records
+        .iter()
+        .filter(|r| {
+            r.params
+                .iter()
+                .any(|(k, v)| k == "variant" && *v == ParamValue::Text(variant.into()))
+        })
+        .filter_map(|r| {
+            let s = r.summary.as_ref()?;
+            let change = s["posture_change_max_rad"].as_array()?;
+            let m = change.iter().filter_map(|v| v.as_f64()).fold(0.0, f64::max);
+            Some((m.to_degrees(), s["e_K_final"].as_f64()?))
+        })
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pts
+}
+
+/// e_K against posture change for the sweeps in `dirs` (each one experiment, variants `cds_cms`
+/// over w and `cms_only`), into `stem`.png and .svg; returns the files.
+pub fn front(dirs: &[PathBuf], stem: &Path) -> Result<Vec<PathBuf>> {
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let mut curves = Vec::new();
+    for d in dirs {
+        let records = table::read_records(&d.join("summaries.jsonl"))?;
+        let name = records
+            .iter()
+            .find_map(|r| r.summary.as_ref()?["scenario"].as_str().map(str::to_owned))
+            .unwrap_or_else(|| d.display().to_string());
+        curves.push((
+            name,
+            front_points(&records, "cds_cms"),
+            front_points(&records, "cms_only"),
+        ));
+    }
+    if let Some(dir) = stem.parent() {
+        std::fs::create_dir_all(dir).map_err(|cause| Error::Io {
+            path: dir.to_owned(),
+            what: "cannot create",
+            cause,
+        })?;
+    }
+    both(
+        stem,
+        (900, 600),
+        |root| front_plot(root, &curves),
+        |root| front_plot(root, &curves),
+    )
+}
+
+type FrontCurves = [(String, Vec<(f64, f64)>, Vec<(f64, f64)>)];
+
+fn front_plot<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    curves: &FrontCurves,
+) -> DrawResult {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let x_max = curves
+        .iter()
+        .flat_map(|(_, a, b)| a.iter().chain(b))
+        .map(|p| p.0)
+        .fold(10.0, f64::max)
+        * 1.05;
+    let y_max = curves
+        .iter()
+        .flat_map(|(_, a, b)| a.iter().chain(b))
+        .map(|p| 100.0 * p.1)
+        .chain(PAPER_E_K.iter().map(|p| 100.0 * p.1))
+        .fold(0.0, f64::max)
+        * 1.6;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "stiffness error vs posture change (online, posture weight w)",
+            ("sans-serif", 20),
+        )
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("largest joint change from the start, either arm (°)")
+        .y_desc("final e_K (%)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for (k, (name, online, cms)) in curves.iter().enumerate() {
+        let color = PALETTE[k % PALETTE.len()];
+        let pts: Vec<(f64, f64)> = online.iter().map(|&(x, y)| (x, 100.0 * y)).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(e)?
+            .label(format!("{name}: cds_cms, posture weight w = 0 … 30"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+            )
+            .map_err(e)?;
+        if let Some(&(x, y)) = cms.first() {
+            chart
+                .draw_series([TriangleMarker::new((x, 100.0 * y), 8, color.filled())])
+                .map_err(e)?
+                .label(format!("{name}: cms_only (no null-space motion)"))
+                .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 6, color.filled()));
+        }
+        if let Some((_, paper)) = PAPER_E_K.iter().find(|(n, _)| n == name) {
+            let level = 100.0 * paper;
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(0.0, level), (x_max, level)],
+                    6,
+                    4,
+                    color.stroke_width(1),
+                ))
+                .map_err(e)?
+                .label(format!(
+                    "{name}: paper, {level:.0} % (posture change not reported)"
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(1))
+                });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
         .map_err(e)?;
     root.present().map_err(e)
 }
