@@ -26,6 +26,7 @@ pub mod job;
 pub mod kinematic;
 pub mod metrics;
 pub mod observer;
+pub mod optimise;
 pub mod physics;
 pub mod plant;
 pub mod plants;

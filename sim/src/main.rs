@@ -123,6 +123,27 @@ enum Command {
         #[command(flatten)]
         args: Option<SweepArgs>,
     },
+    /// The smallest e_K the cell reaches with every joint within a budget of its start, the task
+    /// held (offline, multi-start Nelder–Mead): the bound for the online controller's front.
+    OptimisePosture {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Largest change of any joint from its start (degrees).
+        #[arg(long)]
+        budget: f64,
+        /// Optimisation starts (the start posture, then seeded random ones).
+        #[arg(long, default_value_t = 12)]
+        starts: usize,
+        /// Seed of the random starts.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Also write the scenario with the optimum as its start (q_init, joint_stiffness) here.
+        #[arg(long)]
+        write_start: Option<PathBuf>,
+    },
     /// Plot a sweep's results (DIR/plots/*.png and *.svg); with --front, the naturalness front
     /// of several posture sweeps (assets/sweeps/posture_front_*.toml) in one picture.
     Plot {
@@ -358,6 +379,27 @@ fn dispatch(command: Command) -> Result<()> {
             (None, Some(args)) => sweep(args)?,
             (None, None) => anyhow::bail!("cdsim sweep FILE --out DIR, or cdsim sweep merge"),
         },
+        Command::OptimisePosture {
+            scenario,
+            budget,
+            starts,
+            seed,
+            json,
+            write_start,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let opt = cdsim::optimise::optimise(&s, budget, starts, seed)?;
+            if let Some(p) = write_start {
+                let text = cdsim::optimise::as_start(&s, &opt)?;
+                std::fs::write(&p, text)
+                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
+            }
+            if json {
+                emit(&(serde_json::to_string_pretty(&opt)? + "\n"))?;
+            } else {
+                emit(&opt.to_string())?;
+            }
+        }
         Command::Plot { dirs, front } => {
             let files = match (&front, &dirs[..]) {
                 (Some(stem), _) => cdsim::plot::front(&dirs, stem)?,

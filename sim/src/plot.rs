@@ -508,6 +508,7 @@ pub fn front_points(records: &[CaseRecord], variant: &str) -> Vec<(f64, f64)> {
 pub fn front(dirs: &[PathBuf], stem: &Path) -> Result<Vec<PathBuf>> {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let mut curves = Vec::new();
+    let mut offline = Vec::new();
     for d in dirs {
         let records = table::read_records(&d.join("summaries.jsonl"))?;
         let name = records
@@ -519,6 +520,33 @@ pub fn front(dirs: &[PathBuf], stem: &Path) -> Result<Vec<PathBuf>> {
             front_points(&records, "cds_cms"),
             front_points(&records, "cms_only"),
         ));
+        // The offline optimum at budgets of joint change, on the sweep's base scenario.
+        let manifest_path = d.join("sweep.json");
+        let manifest: crate::sweep::Manifest =
+            serde_json::from_str(&std::fs::read_to_string(&manifest_path).map_err(|cause| {
+                Error::Io {
+                    path: manifest_path.clone(),
+                    what: "cannot read",
+                    cause,
+                }
+            })?)
+            .map_err(|e| Error::Parse {
+                path: manifest_path.clone(),
+                message: e.to_string(),
+            })?;
+        let sweep = crate::sweep::Sweep::load(&manifest.sweep_file)?;
+        let scenario = crate::scenario::Scenario::load(&sweep.base_path)?;
+        let mut points = Vec::new();
+        for budget in OFFLINE_BUDGETS_DEG {
+            let o = crate::optimise::optimise(&scenario, budget, 12, 1)?;
+            let change = o
+                .metrics
+                .posture_change_max_rad
+                .iter()
+                .fold(0.0f64, |a, b| a.max(*b));
+            points.push((change.to_degrees(), o.e_k));
+        }
+        offline.push(points);
     }
     if let Some(dir) = stem.parent() {
         std::fs::create_dir_all(dir).map_err(|cause| Error::Io {
@@ -530,16 +558,20 @@ pub fn front(dirs: &[PathBuf], stem: &Path) -> Result<Vec<PathBuf>> {
     both(
         stem,
         (900, 600),
-        |root| front_plot(root, &curves),
-        |root| front_plot(root, &curves),
+        |root| front_plot(root, &curves, &offline),
+        |root| front_plot(root, &curves, &offline),
     )
 }
+
+/// Budgets (°) of the offline optimum drawn on the front.
+pub const OFFLINE_BUDGETS_DEG: [f64; 5] = [10.0, 15.0, 30.0, 60.0, 90.0];
 
 type FrontCurves = [(String, Vec<(f64, f64)>, Vec<(f64, f64)>)];
 
 fn front_plot<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     curves: &FrontCurves,
+    offline: &[Vec<(f64, f64)>],
 ) -> DrawResult {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
@@ -589,6 +621,26 @@ fn front_plot<DB: DrawingBackend>(
                     .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
             )
             .map_err(e)?;
+        if let Some(points) = offline.get(k) {
+            let pts: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x, 100.0 * y)).collect();
+            chart
+                .draw_series(DashedLineSeries::new(
+                    pts.clone(),
+                    4,
+                    3,
+                    color.stroke_width(2),
+                ))
+                .map_err(e)?
+                .label(format!("{name}: offline optimum within a budget"))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x + 5, y - 4), (x + 13, y + 4)], color.filled())
+                });
+            chart
+                .draw_series(pts.iter().map(|&(x, y)| {
+                    Rectangle::new([(x - 0.8, y - 0.4), (x + 0.8, y + 0.4)], color.filled())
+                }))
+                .map_err(e)?;
+        }
         if let Some(&(x, y)) = cms.first() {
             chart
                 .draw_series([TriangleMarker::new((x, 100.0 * y), 8, color.filled())])
