@@ -257,11 +257,13 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
         "peak_lateral_force_n",
         "success",
         "variant",
+        "posture_change_max_rad[0]",
+        "manipulability_final[1]",
+        "gravity_effort_ratio",
     ] {
         assert!(names.contains(&name), "no column {name}");
     }
-    // Every number, flag and text of the Parquet file is the CSV's (the description holds a
-    // comma, so the CSV is read by the column's position from the end after it).
+    // The Parquet file's numbers, flags and texts are the runs' own.
     let records = read_records(&dir.path().join("summaries.jsonl")).unwrap();
     let mut records = records;
     records.sort_by_key(|r| r.case);
@@ -390,4 +392,60 @@ fn a_cluster_scheduler_assigns_the_shard_through_the_environment() {
     assert_eq!(Shard::from_env(env(&[]), None).unwrap(), None);
     assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
     assert!(Shard::parse("3/3").is_err() && Shard::parse("x").is_err());
+}
+
+#[test]
+fn a_signal_stops_a_sweep_keeping_the_finished_cases_and_the_same_command_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let file = assets().join("sweeps/smoke.toml");
+    let args = |c: &mut Command| {
+        c.args(["sweep", file.to_str().unwrap(), "--threads", "1", "--out"])
+            .arg(&out);
+    };
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_cdsim"));
+    args(&mut cmd);
+    let mut child = cmd
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let log = out.join("summaries.jsonl");
+    let lines = || {
+        std::fs::read_to_string(&log)
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    let t0 = std::time::Instant::now();
+    while lines() < 2 && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let done = child.wait_with_output().unwrap();
+    let kept = lines();
+    assert_eq!(
+        done.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    assert!((2..8).contains(&kept), "{kept} cases kept");
+    assert!(String::from_utf8_lossy(&done.stderr).contains("resume"));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + kept);
+    // The same command finishes the rest.
+    let mut again = Command::new(env!("CARGO_BIN_EXE_cdsim"));
+    args(&mut again);
+    let rest = again.output().unwrap();
+    assert!(rest.status.success());
+    let text = String::from_utf8_lossy(&rest.stdout);
+    assert!(
+        text.contains(&format!("{kept} resumed, {} run now", 8 - kept)),
+        "{text}"
+    );
+    assert_eq!(lines(), 8);
 }
