@@ -405,7 +405,7 @@ fn a_signal_stops_a_sweep_keeping_the_finished_cases_and_the_same_command_resume
     };
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_cdsim"));
     args(&mut cmd);
-    let mut child = cmd
+    let child = cmd
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
