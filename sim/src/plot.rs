@@ -521,19 +521,7 @@ pub fn front(dirs: &[PathBuf], stem: &Path) -> Result<Vec<PathBuf>> {
             front_points(&records, "cms_only"),
         ));
         // The offline optimum at budgets of joint change, on the sweep's base scenario.
-        let manifest_path = d.join("sweep.json");
-        let manifest: crate::sweep::Manifest =
-            serde_json::from_str(&std::fs::read_to_string(&manifest_path).map_err(|cause| {
-                Error::Io {
-                    path: manifest_path.clone(),
-                    what: "cannot read",
-                    cause,
-                }
-            })?)
-            .map_err(|e| Error::Parse {
-                path: manifest_path.clone(),
-                message: e.to_string(),
-            })?;
+        let manifest = crate::sweep::read_manifest(&d.join("sweep.json"))?;
         let sweep = crate::sweep::Sweep::load(&manifest.sweep_file)?;
         let scenario = crate::scenario::Scenario::load(&sweep.base_path)?;
         let mut points = Vec::new();

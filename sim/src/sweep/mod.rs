@@ -353,7 +353,8 @@ fn run_case(
     record
 }
 
-fn read_manifest(path: &Path) -> Result<Manifest> {
+/// Reads a sweep folder's `sweep.json`.
+pub fn read_manifest(path: &Path) -> Result<Manifest> {
     let text = std::fs::read_to_string(path).map_err(io(path, "cannot read"))?;
     serde_json::from_str(&text).map_err(|e| Error::Parse {
         path: path.to_owned(),

@@ -250,11 +250,10 @@ fn expand(spec: &SweepSpec, base: &toml::Table) -> std::result::Result<Vec<Case>
             return Err(format!("grid.\"{field}\" has no values"));
         }
     }
-    let samples = match (spec.samples, spec.draw.is_empty()) {
-        (Some(0), _) => return Err("samples must be ≥ 1".into()),
-        (Some(n), _) => n,
-        (None, _) => 1,
-    };
+    let samples = spec.samples.unwrap_or(1);
+    if samples == 0 {
+        return Err("samples must be ≥ 1".into());
+    }
     let mut labels = std::collections::HashSet::new();
     for v in &spec.variant {
         if !labels.insert(&v.label) {
