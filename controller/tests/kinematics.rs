@@ -87,16 +87,22 @@ fn point_jacobian_matches_finite_differences_of_forward_kinematics() {
     }
 }
 
+/// The Jacobian of a point fixed on the flange at `offset` from its origin (flange frame).
+fn flange_point_jacobian(
+    chain: &cdsim_controller::SerialChain,
+    q: &ArmVector,
+    offset: &Vector3<f64>,
+) -> cdsim_controller::ArmJacobian {
+    let s = chain.forward(q);
+    let p = s.t_base_tip * nalgebra::Point3::from(*offset);
+    point_jacobian(&s, &p.coords)
+}
+
 #[test]
 fn jacobian_derivatives_match_finite_differences() {
     let chain = lwr();
     let mut rng = Lcg(11);
-    let jac_at = |q: &ArmVector, offset: &Vector3<f64>| {
-        let s = chain.forward(q);
-        // A point fixed on the flange, off its origin.
-        let p = s.t_base_tip * nalgebra::Point3::from(*offset);
-        point_jacobian(&s, &p.coords)
-    };
+    let jac_at = |q: &ArmVector, offset: &Vector3<f64>| flange_point_jacobian(&chain, q, offset);
     for _ in 0..5 {
         let q = rng.arm();
         let offset = rng.vec3() * 0.1;
@@ -118,11 +124,7 @@ fn jacobian_derivatives_match_finite_differences() {
 fn point_jacobian_rate_is_the_derivative_along_the_joint_velocity() {
     let chain = lwr();
     let mut rng = Lcg(12);
-    let jac_at = |q: &ArmVector, offset: &Vector3<f64>| {
-        let s = chain.forward(q);
-        let p = s.t_base_tip * nalgebra::Point3::from(*offset);
-        point_jacobian(&s, &p.coords)
-    };
+    let jac_at = |q: &ArmVector, offset: &Vector3<f64>| flange_point_jacobian(&chain, q, offset);
     for _ in 0..5 {
         let q = rng.arm();
         let v = rng.arm();

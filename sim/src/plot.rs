@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
@@ -302,6 +303,28 @@ fn log_rrd(path: &Path, t: &Table, d: &Data) -> Result<PathBuf> {
 
 type DrawResult = std::result::Result<(), String>;
 
+/// A labelled line through `pts` with a dot on each.
+fn curve<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: &[(f64, f64)],
+    color: RGBColor,
+    label: String,
+) -> DrawResult {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    chart
+        .draw_series(LineSeries::new(pts.to_vec(), color.stroke_width(2)))
+        .map_err(e)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+    chart
+        .draw_series(
+            pts.iter()
+                .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+        )
+        .map_err(e)?;
+    Ok(())
+}
+
 /// The same picture as PNG and SVG.
 fn both(
     stem: &Path,
@@ -381,19 +404,7 @@ fn line_plot<DB: DrawingBackend>(
                 n.iter().max().unwrap_or(&0)
             )
         };
-        chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-            .map_err(e)?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
-            )
-            .map_err(e)?;
+        curve(&mut chart, &pts, color, label)?;
     }
     chart
         .configure_series_labels()
@@ -596,19 +607,12 @@ fn front_plot<DB: DrawingBackend>(
     for (k, (name, online, cms)) in curves.iter().enumerate() {
         let color = PALETTE[k % PALETTE.len()];
         let pts: Vec<(f64, f64)> = online.iter().map(|&(x, y)| (x, 100.0 * y)).collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-            .map_err(e)?
-            .label(format!("{name}: cds_cms, posture weight w = 0 … 30"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
-            )
-            .map_err(e)?;
+        curve(
+            &mut chart,
+            &pts,
+            color,
+            format!("{name}: cds_cms, posture weight w = 0 … 30"),
+        )?;
         if let Some(points) = offline.get(k) {
             let pts: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x, 100.0 * y)).collect();
             chart
