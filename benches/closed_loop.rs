@@ -24,27 +24,28 @@
 //!   290 µs (slower, not adopted).
 
 use cdsim::physics::PhysicsPlant;
-use cdsim::plant::{ContactReading, Plant};
 use cdsim::record::{Recorder, RecorderOptions};
-use cdsim::run::Run;
+use cdsim::run::plant::{ContactReading, Plant};
+use cdsim::run::{PaperController, Run};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
 /// The first 4 s of the hole_z scenario: the hold phase, CDS at work.
-fn hold_phase() -> Run {
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.task.duration = 4.0;
-    Run::new(&s, None).unwrap()
+fn hold_phase() -> (Run, PhysicsPlant, PaperController) {
+    let s = cdsim_suite::edit(&cdsim_suite::load("hole_z"), &[("task.duration", 4.0.into())]);
+    let run = Run::new(&s, None).unwrap();
+    let p = plant(&run);
+    (run, p, PaperController::new(&s, None).unwrap())
 }
 
 fn plant(run: &Run) -> PhysicsPlant {
-    PhysicsPlant::new(&run.scenario, run.controller.cell(), run.controller.q_ref()).unwrap()
+    PhysicsPlant::new(&run.scenario, &run.cell, &run.q0).unwrap()
 }
 
 fn bench(c: &mut Criterion) {
     // The arms holding their start posture, the peg 60 mm out of the hole: no contacts.
     let run = Run::new(&cdsim_suite::load("hole_z"), None).unwrap();
     let mut free = plant(&run);
-    let (q0, k0) = (*run.controller.q_ref(), run.controller.k_joint());
+    let (q0, k0) = (run.q0, run.k_joint0);
     let mut reading = ContactReading::default();
     c.bench_function("physics_tick_free", |b| {
         b.iter(|| {
@@ -54,15 +55,21 @@ fn bench(c: &mut Criterion) {
     });
 
     // A world pressed into the hole's bottom: contacts active every step.
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.task.depth = s.spec.hole.depth + 0.003;
-    s.spec.task.misalignment_offset = [0.0; 2];
-    s.spec.task.misalignment_tilt = [0.0; 2];
+    let s = cdsim_suite::load("hole_z");
+    let s = cdsim_suite::edit(
+        &s,
+        &[
+            ("task.depth", (s.spec().hole.depth + 0.003).into()),
+            ("task.misalignment_offset", cdsim_suite::array(&[0.0; 2])),
+            ("task.misalignment_tilt", cdsim_suite::array(&[0.0; 2])),
+        ],
+    );
     let mut run = Run::new(&s, None).unwrap();
     let mut p = plant(&run);
-    run.execute(&mut p, &mut []);
-    let q = *run.controller.q_ref();
-    let k = run.controller.k_joint();
+    let mut controller = PaperController::new(&s, None).unwrap();
+    run.execute(&mut p, &mut controller, &mut []);
+    let q = *controller.cds().q_ref();
+    let k = controller.cds().k_joint();
     let mut reading = ContactReading::default();
     c.bench_function("physics_tick_in_contact", |b| {
         b.iter(|| {
@@ -75,24 +82,16 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("physics", |b| {
         b.iter_batched(
-            || {
-                let run = hold_phase();
-                let p = plant(&run);
-                (run, p)
-            },
-            |(mut run, mut p)| run.execute(&mut p, &mut []),
+            hold_phase,
+            |(mut run, mut p, mut c)| run.execute(&mut p, &mut c, &mut []),
             BatchSize::PerIteration,
         )
     });
     let dir = tempfile::tempdir().unwrap();
     g.bench_function("physics+record_100Hz", |b| {
         b.iter_batched(
-            || {
-                let run = hold_phase();
-                let p = plant(&run);
-                (run, p)
-            },
-            |(mut run, mut p)| {
+            hold_phase,
+            |(mut run, mut p, mut c)| {
                 let mut rec = Recorder::create(
                     &dir.path().join("bench.rrd"),
                     &run.scenario,
@@ -101,8 +100,8 @@ fn bench(c: &mut Criterion) {
                     RecorderOptions::default(),
                 )
                 .unwrap();
-                let s = run.execute(&mut p as &mut dyn Plant, &mut [&mut rec]);
-                rec.finish(&s, &run.final_state()).unwrap();
+                let s = run.execute(&mut p as &mut dyn Plant, &mut c, &mut [&mut rec]);
+                rec.finish(&s).unwrap();
                 s
             },
             BatchSize::PerIteration,

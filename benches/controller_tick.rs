@@ -19,15 +19,16 @@
 //!   8.5 / 7.3 / 9.6 µs, fixed 4.9 / 5.8 / 5.4 µs (a noisy run: 16.2). hole_x/y/z summaries
 //!   moved ≤ 2e-9 relative outside contact, ≤ 5.5e-4 in hole_y's contact means.
 
-use cdsim::run::Run;
+use cdsim::run::{PaperController, Run};
 use cdsim_controller::Matrix6;
 use cdsim_controller::controller::{ControlInput, Mode};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
 fn tick(c: &mut Criterion) {
     for mode in [Mode::CdsCms, Mode::CmsOnly, Mode::Fixed] {
-        let run = Run::new(&cdsim_suite::load("hole_z"), Some(mode)).unwrap();
-        let controller = run.controller.clone();
+        let s = cdsim_suite::load("hole_z");
+        let run = Run::new(&s, Some(mode)).unwrap();
+        let controller = PaperController::new(&s, Some(mode)).unwrap().cds().clone();
         let input = ControlInput {
             q_measured: *controller.q_ref(),
             object_position: run.object_position,

@@ -10,33 +10,33 @@
 //! presses it on the wall for the rest of the stroke.
 
 use cdsim::Scenario;
-use cdsim::observer::{Observer, Tick};
-use cdsim::plant::Sample;
-use cdsim::plants::{self, PlantKind};
-use cdsim::run::Run;
-use cdsim::spec::PegTip;
-use cdsim_controller::controller::{ControlOutput, Mode};
+use cdsim::run::observer::{Observer, Tick};
+use cdsim::run::plant::Sample;
+use cdsim::scenario::PegTip;
+use cdsim::run::observer::TickOutput;
+use cdsim_controller::controller::Mode;
 use nalgebra::Vector3;
 
 /// hole_z with friction `mu`, a 2 mm chamfer, the physical hole `error` m off along x, the peg
 /// starting on the nominal axis.
 fn cell(mu: f64, tip: PegTip, error: f64) -> Scenario {
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.physics.friction = mu;
-    s.spec.peg.tip = tip;
-    s.spec.hole.chamfer = 0.002;
-    s.spec.task.misalignment_offset = [0.0; 2];
-    s.spec.task.misalignment_tilt = [0.0; 2];
-    s.spec.task.hole_position_error = [error, 0.0];
-    s
+    use cdsim_suite::{array, value};
+    cdsim_suite::edit(
+        &cdsim_suite::load("hole_z"),
+        &[
+            ("physics.friction", mu.into()),
+            ("peg.tip", value(tip)),
+            ("hole.chamfer", 0.002.into()),
+            ("task.misalignment_offset", array(&[0.0; 2])),
+            ("task.misalignment_tilt", array(&[0.0; 2])),
+            ("task.hole_position_error", array(&[error, 0.0])),
+        ],
+    )
 }
 
 /// Runs `s` in the physics with fixed joint stiffness, every tick shown to `observe`.
 fn run(s: &Scenario, observe: &mut dyn Observer) {
-    let mut run = Run::new(s, Some(Mode::Fixed)).unwrap();
-    let mut plant = plants::build(PlantKind::Physics, &run).unwrap();
-    let summary = run.execute(plant.as_mut(), &mut [observe]);
-    assert!(summary.error.is_none(), "{:?}", summary.error);
+    cdsim_suite::run_physics(s, Mode::Fixed, observe);
 }
 
 /// Axial friction and normal load summed over the ticks in which the peg slides into the bore
@@ -46,7 +46,7 @@ fn slide(mu: f64) -> (f64, f64, usize) {
     let axis = Vector3::z();
     let (mut friction, mut normal, mut ticks) = (0.0, 0.0, 0);
     let mut last_depth = f64::NAN;
-    let mut observe = |tick: &Tick, _: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
+    let mut observe = |tick: &Tick, _: &TickOutput, sample: &Sample| -> cdsim::Result<()> {
         let depth = tick.tip.depth;
         let moving = depth - last_depth > 1e-6;
         last_depth = depth;
@@ -101,10 +101,10 @@ fn the_friction_check_tells_a_doubled_coefficient_apart() {
 /// which it touches only the chamfer, sliding down it, for a friction coefficient `mu`.
 fn chamfer_crossing(mu: f64) -> (f64, f64, usize) {
     let s = cell(mu, PegTip::Flat, 0.0015);
-    let hole = s.t_obj_hole();
-    let radius = cdsim::scene::hole_radius(&s.spec.peg, &s.spec.hole);
+    let hole = s.hole().t_obj_hole;
+    let radius = s.hole().radius;
     let (mut axial, mut lateral, mut ticks) = (0.0, 0.0, 0);
-    let mut observe = |_: &Tick, _: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
+    let mut observe = |_: &Tick, _: &TickOutput, sample: &Sample| -> cdsim::Result<()> {
         let t_world_hole = sample.t_world_obj * hole;
         let c = sample.contact.as_ref().unwrap();
         if c.points.is_empty() {

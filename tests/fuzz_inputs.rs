@@ -6,8 +6,8 @@
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use cdsim::inspect::{InspectReport, Overrides};
-use cdsim::plants::{self, PlantKind};
+use cdsim::studies::inspect::{InspectReport, Overrides};
+use cdsim::run::{PlantKind, RunJob};
 use cdsim::run::Run;
 use cdsim::scenario::Scenario;
 use proptest::prelude::*;
@@ -150,13 +150,14 @@ fn exercise(dir: &Path, text: &str) {
     count(0);
     let _report = InspectReport::of(&s, &Overrides::default());
     for kind in [PlantKind::Kinematic, PlantKind::Physics] {
-        let Ok(mut run) = Run::new(&s, None) else {
+        let Ok(run) = Run::new(&s, None) else {
             return;
         };
-        run.steps = run.steps.min(20);
-        if let Ok(mut plant) = plants::build(kind, &run) {
+        let job = RunJob::new(kind)
+            .steps(run.steps.min(20))
+            .max_minutes(f64::INFINITY);
+        if let Ok(summary) = job.execute(&s) {
             count(if kind == PlantKind::Kinematic { 1 } else { 2 });
-            let summary = run.execute(plant.as_mut(), &mut []);
             assert!(summary.steps <= 20);
         }
     }

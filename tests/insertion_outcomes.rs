@@ -2,21 +2,21 @@
 //! bottom with the peg aligned, and a jam when the depth stalls while pushing — in the summary and
 //! as events (the recording logs the same events).
 
-use cdsim::events::{ALIGNED_WITHIN_RAD, EventKind, InsertionEvents};
-use cdsim::observer::Tick;
-use cdsim::plant::Sample;
-use cdsim::plants::{self, PlantKind};
+use cdsim::run::events::{ALIGNED_WITHIN_RAD, EventKind, InsertionEvents};
+use cdsim::run::observer::Tick;
+use cdsim::run::plant::Sample;
 use cdsim::run::Run;
-use cdsim::scene::TipState;
-use cdsim::spec::PegTip;
-use cdsim_controller::controller::{ControlOutput, Mode};
+use cdsim::scenario::scene::TipState;
+use cdsim::scenario::PegTip;
+use cdsim::run::observer::TickOutput;
+use cdsim_controller::controller::Mode;
 
 #[test]
 fn success_needs_the_tip_between_mouth_and_bottom_and_the_peg_aligned() {
     let s = cdsim_suite::load("hole_z");
     let run = Run::new(&s, None).unwrap();
     let e = InsertionEvents::new(&s, &run.trajectory, run.dt());
-    let depth = s.spec.hole.depth;
+    let depth = s.spec().hole.depth;
     let tip = |depth, lateral, tilt| TipState {
         depth,
         lateral,
@@ -42,17 +42,20 @@ fn success_needs_the_tip_between_mouth_and_bottom_and_the_peg_aligned() {
 fn a_flat_peg_landing_beside_an_unchamfered_hole_jams_and_says_so() {
     // 1.5 mm of hole-position error, no chamfer: the flat tip lands on the block's top face and
     // stays there, pressed by the springs, while the trajectory asks for 40 mm more.
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.peg.tip = PegTip::Flat;
-    s.spec.hole.chamfer = 0.0;
-    s.spec.task.misalignment_offset = [0.0; 2];
-    s.spec.task.misalignment_tilt = [0.0; 2];
-    s.spec.task.hole_position_error = [0.0015, 0.0];
-    s.spec.task.duration = 7.0;
-    let mut run = Run::new(&s, Some(Mode::Fixed)).unwrap();
-    let mut plant = plants::build(PlantKind::Physics, &run).unwrap();
+    use cdsim_suite::array;
+    let s = cdsim_suite::edit(
+        &cdsim_suite::load("hole_z"),
+        &[
+            ("peg.tip", cdsim_suite::value(PegTip::Flat)),
+            ("hole.chamfer", 0.0.into()),
+            ("task.misalignment_offset", array(&[0.0; 2])),
+            ("task.misalignment_tilt", array(&[0.0; 2])),
+            ("task.hole_position_error", array(&[0.0015, 0.0])),
+            ("task.duration", 7.0.into()),
+        ],
+    );
     let mut jams = Vec::new();
-    let mut events = |tick: &Tick, _: &ControlOutput, _: &Sample| -> cdsim::Result<()> {
+    let mut events = |tick: &Tick, _: &TickOutput, _: &Sample| -> cdsim::Result<()> {
         jams.extend(
             tick.events
                 .iter()
@@ -61,9 +64,8 @@ fn a_flat_peg_landing_beside_an_unchamfered_hole_jams_and_says_so() {
         );
         Ok(())
     };
-    let summary = run.execute(plant.as_mut(), &mut [&mut events]);
+    let summary = cdsim_suite::run_physics(&s, Mode::Fixed, &mut events);
     let p = summary.physics.as_ref().unwrap();
-    assert!(summary.error.is_none(), "{:?}", summary.error);
     assert!(
         !p.success,
         "reported success at depth {:.2} mm",

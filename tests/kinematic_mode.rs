@@ -1,15 +1,15 @@
 //! Issue 3's closed loop without physics: CDS+CMS beats CMS alone and the paper's 27–30 %, while
 //! the object stays put and the relative pose holds.
 
-use cdsim::kinematic::KinematicPlant;
-use cdsim::run::Run;
-use cdsim::summary::Summary;
+use cdsim::run::{PlantKind, RunJob};
+use cdsim::run::summary::Summary;
 use cdsim_controller::controller::Mode;
 
 fn run(name: &str, mode: Mode) -> Summary {
-    let mut run = Run::new(&cdsim_suite::load(name), Some(mode)).unwrap();
-    let mut plant = KinematicPlant::new(run.controller.cell().clone(), *run.controller.q_ref());
-    let s = run.execute(&mut plant, &mut []);
+    let s = RunJob::new(PlantKind::Kinematic)
+        .mode(mode)
+        .execute(&cdsim_suite::load(name))
+        .unwrap();
     assert!(s.error.is_none(), "{name}: {:?}", s.error);
     s
 }

@@ -96,12 +96,13 @@ fn joint_limit_margin_and_posture_change_on_hand_computed_configurations() {
 
 #[test]
 fn a_run_reports_the_naturalness_keys_in_its_summary() {
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.task.duration = 0.5;
-    s.spec.task.hold = 0.5;
-    let mut run = cdsim::run::Run::new(&s, None).unwrap();
-    let mut plant = cdsim::plants::build(cdsim::plants::PlantKind::Kinematic, &run).unwrap();
-    let summary = run.execute(plant.as_mut(), &mut []);
+    let s = cdsim_suite::edit(
+        &cdsim_suite::load("hole_z"),
+        &[("task.duration", 0.5.into()), ("task.hold", 0.5.into())],
+    );
+    let summary = cdsim::run::RunJob::new(cdsim::run::PlantKind::Kinematic)
+        .execute(&s)
+        .unwrap();
     let v = serde_json::to_value(&summary).unwrap();
     for key in [
         "posture_change_max_rad",

@@ -2,10 +2,10 @@
 //! the stiffness Eq. 3 claims, the contact force the springs predict, and the insertion itself.
 
 use cdsim::physics::world::CellWorld;
-use cdsim::physics::{self, PhysicsPlant};
-use cdsim::plant::ContactReading;
-use cdsim::run::Run;
-use cdsim::spec::PegTip;
+use cdsim::run::plant::ContactReading;
+use cdsim::run::RunJob;
+use cdsim::studies::probe;
+use cdsim::scenario::PegTip;
 use nalgebra::Vector3;
 
 fn world(name: &str) -> (cdsim::Scenario, CellWorld) {
@@ -15,10 +15,6 @@ fn world(name: &str) -> (cdsim::Scenario, CellWorld) {
 }
 
 /// The physics plant at the run's start.
-fn plant(run: &Run) -> PhysicsPlant {
-    PhysicsPlant::new(&run.scenario, run.controller.cell(), run.controller.q_ref()).unwrap()
-}
-
 #[test]
 fn rapier_flange_poses_match_the_controller_kinematics() {
     for (name, _) in cdsim_suite::SHIPPED {
@@ -57,7 +53,7 @@ fn gravity_compensated_arms_hold_their_posture() {
 fn probed_stiffness_matches_eq3_within_5_percent() {
     for (name, _) in cdsim_suite::SHIPPED {
         let s = cdsim_suite::load(name);
-        let r = physics::probe::probe_stiffness(&s, 0.0, &Default::default()).unwrap();
+        let r = probe::probe_stiffness(&s, 0.0, &Default::default()).unwrap();
         assert!(
             r.relative_error < 0.05,
             "{name}: {:.2} %",
@@ -67,12 +63,15 @@ fn probed_stiffness_matches_eq3_within_5_percent() {
 }
 
 /// The tip commanded 3 mm below the bottom of the hole, aligned, constant K_J: at rest the F/T
-/// force on the peg must be K_c Δx (`physics::probe::pressed_on_the_bottom`), pushing the peg out
+/// force on the peg must be K_c Δx (`probe::pressed_on_the_bottom`), pushing the peg out
 /// of the hole (+axis).
 fn pressed_on_the_bottom(tip: PegTip) {
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.peg.tip = tip;
-    let r = physics::probe::pressed_on_the_bottom(&s).unwrap();
+    let tip_name = match tip {
+        PegTip::Flat => "flat",
+        PegTip::Round => "round",
+    };
+    let s = cdsim_suite::edit(&cdsim_suite::load("hole_z"), &[("peg.tip", tip_name.into())]);
+    let r = probe::pressed_on_the_bottom(&s).unwrap();
     let (measured, predicted) = (Vector3::from(r.measured_n), Vector3::from(r.predicted_n));
     eprintln!("{tip:?} tip at rest: F/T {measured:?} N, K_c Δx {predicted:?} N");
     assert!(
@@ -98,9 +97,9 @@ fn flat_peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
 #[test]
 fn shipped_scenarios_insert_with_bounded_forces_and_the_object_held() {
     for (name, _) in cdsim_suite::SHIPPED {
-        let mut run = Run::new(&cdsim_suite::load(name), None).unwrap();
-        let mut p = plant(&run);
-        let summary = run.execute(&mut p, &mut []);
+        let summary = RunJob::default()
+            .execute(&cdsim_suite::load(name))
+            .unwrap();
         assert!(summary.error.is_none(), "{name}: {:?}", summary.error);
         let p = summary.physics.as_ref().unwrap();
         assert!(p.success, "{name}: depth {:.4} m", p.max_insertion_depth_m);

@@ -2,7 +2,7 @@
 //! change caught, bit-identical reruns, and baseline files that cannot be trusted refused.
 
 use cdsim::Error;
-use cdsim::baseline;
+use cdsim::studies::baseline;
 use cdsim_controller::controller::Mode;
 
 fn check_scenario(name: &str) {
@@ -10,8 +10,7 @@ fn check_scenario(name: &str) {
     let file = baseline::baseline_path(&s.path, name);
     let base = baseline::load(&file, name).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(base.modes.len(), 3, "{name}: every mode has a baseline");
-    for (mode_name, entry) in &base.modes {
-        let mode: Mode = mode_name.parse().unwrap();
+    for (&mode, entry) in &base.modes {
         let now = baseline::run_physics(&s, mode).unwrap();
         let rows = baseline::compare(mode, entry, &now);
         assert!(
@@ -39,11 +38,12 @@ fn hole_z_matches_its_baseline() {
 
 #[test]
 fn doubled_friction_fails_the_check() {
-    let mut s = cdsim_suite::load("hole_z");
+    let s = cdsim_suite::load("hole_z");
     let base = baseline::load(&baseline::baseline_path(&s.path, "hole_z"), "hole_z").unwrap();
-    s.spec.physics.friction *= 2.0;
+    let friction = s.spec().physics.friction;
+    let s = cdsim_suite::edit(&s, &[("physics.friction", (2.0 * friction).into())]);
     let now = baseline::run_physics(&s, Mode::CdsCms).unwrap();
-    let rows = baseline::compare(Mode::CdsCms, &base.modes["cds_cms"], &now);
+    let rows = baseline::compare(Mode::CdsCms, &base.modes[&Mode::CdsCms], &now);
     let failed: Vec<_> = rows
         .iter()
         .filter(|r| !r.pass)
@@ -125,11 +125,11 @@ fn a_float_level_change_of_representation_stays_within_tolerance() {
     // The same physics in units of 1/1024 m instead of millimetres rounds differently everywhere:
     // the tolerances must absorb that (measured: at most 30 % of a tolerance, on hole_y cds_cms),
     // while friction × 2 moves peak forces past them (doubled_friction_fails_the_check).
-    let mut s = cdsim_suite::load("hole_y");
+    let s = cdsim_suite::load("hole_y");
     let base = baseline::load(&baseline::baseline_path(&s.path, "hole_y"), "hole_y").unwrap();
-    s.spec.physics.length_unit = 1024.0;
+    let s = cdsim_suite::edit(&s, &[("physics.length_unit", 1024.0.into())]);
     let now = baseline::run_physics(&s, Mode::CdsCms).unwrap();
-    let rows = baseline::compare(Mode::CdsCms, &base.modes["cds_cms"], &now);
+    let rows = baseline::compare(Mode::CdsCms, &base.modes[&Mode::CdsCms], &now);
     assert!(rows.iter().all(|r| r.pass), "{}", baseline::table(&rows));
     // It is a real perturbation, not the same numbers.
     assert!(rows.iter().any(|r| r.now.to_bits() != r.baseline.to_bits()));

@@ -8,10 +8,10 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use cdsim::Scenario;
-use cdsim::inspect::{InspectReport, Overrides};
+use cdsim::studies::inspect::{InspectReport, Overrides};
 use cdsim::physics::PhysicsPlant;
-use cdsim::plant::ContactReading;
-use cdsim::plants::{self, PlantKind};
+use cdsim::run::plant::ContactReading;
+use cdsim::run::{PlantKind, RunJob};
 use cdsim::run::Run;
 use serde_json::Value;
 
@@ -245,7 +245,7 @@ fn scenario(dir: &Path, tag: &str, settings: &[(&str, &str)]) -> cdsim::Result<S
 }
 
 /// A summary as JSON without what differs between identical runs (wall time) or names the file.
-fn summary_json(s: &cdsim::summary::Summary) -> Value {
+fn summary_json(s: &cdsim::run::summary::Summary) -> Value {
     let mut v = serde_json::to_value(s).unwrap();
     v.as_object_mut().unwrap().remove("timing");
     v
@@ -266,22 +266,17 @@ fn observe(probe: Probe, s: cdsim::Result<Scenario>) -> String {
             Ok(serde_json::to_string(&InspectReport::of(&s, &Overrides::default())?).unwrap())
         }
         Kinematic | Physics => {
-            let mut s = s;
-            let kind = if matches!(probe, Physics) {
-                s.spec.task.duration = 0.1;
-                PlantKind::Physics
+            let (s, kind) = if matches!(probe, Physics) {
+                (s.with(&[("task.duration", 0.1.into())])?, PlantKind::Physics)
             } else {
-                PlantKind::Kinematic
+                (s, PlantKind::Kinematic)
             };
-            let mut run = Run::new(&s, None)?;
-            let mut plant = plants::build(kind, &run)?;
-            Ok(summary_json(&run.execute(plant.as_mut(), &mut [])).to_string())
+            Ok(summary_json(&RunJob::new(kind).execute(&s)?).to_string())
         }
         World => {
             let run = Run::new(&s, None)?;
-            let mut p = PhysicsPlant::new(&s, run.controller.cell(), run.controller.q_ref())?;
-            p.world
-                .set_impedance(run.controller.q_ref(), &s.joint_stiffness());
+            let mut p = PhysicsPlant::new(&s, &run.cell, &run.q0)?;
+            p.world.set_impedance(&run.q0, &s.joint_stiffness());
             p.world.advance(run.dt(), &mut ContactReading::default())?;
             Ok(p.world.describe())
         }
@@ -293,7 +288,7 @@ fn observe(probe: Probe, s: cdsim::Result<Scenario>) -> String {
 fn every_scenario_field_is_in_the_table() {
     let s = cdsim_suite::load("hole_z");
     let mut fields = BTreeSet::new();
-    leaves(&serde_json::to_value(&s.spec).unwrap(), "", &mut fields);
+    leaves(&serde_json::to_value(&s.spec()).unwrap(), "", &mut fields);
     let listed: BTreeSet<String> = CHANGES.iter().map(|c| c.field.to_string()).collect();
     let missing: Vec<_> = fields.difference(&listed).collect();
     let unknown: Vec<_> = listed.difference(&fields).collect();

@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 fn shipped_scenarios_start_with_the_peg_on_the_hole_axis() {
     for (name, axis) in cdsim_suite::SHIPPED {
         let scenario = cdsim_suite::load(name);
-        assert_eq!(scenario.spec.object.hole_axis.index(), axis, "{name}");
+        assert_eq!(scenario.spec().object.hole_axis.index(), axis, "{name}");
         let cell = scenario.cell();
         let s = cell.state(&scenario.q_init());
         let e = Vector3::ith(axis, 1.0);

@@ -39,13 +39,11 @@
 //! carries a load on or beyond the line.
 
 use cdsim::Scenario;
-use cdsim::observer::Tick;
-use cdsim::physics::rig::ContactRig;
-use cdsim::plant::Sample;
-use cdsim::plants::{self, PlantKind};
-use cdsim::run::Run;
-use cdsim::spec::PegTip;
-use cdsim_controller::controller::{ControlOutput, Mode};
+use cdsim::run::observer::Tick;
+use cdsim::run::plant::Sample;
+use cdsim::scenario::PegTip;
+use cdsim::run::observer::TickOutput;
+use cdsim_controller::controller::Mode;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 const H: f64 = 1.0 / 4000.0;
@@ -53,12 +51,15 @@ const H: f64 = 1.0 / 4000.0;
 /// hole_z's peg (flat tip) and block, with a sharp mouth, friction `mu` and diametral clearance
 /// `clearance`.
 fn scenario(mu: f64, clearance: f64) -> Scenario {
-    let mut s = cdsim_suite::load("hole_z");
-    s.spec.peg.tip = PegTip::Flat;
-    s.spec.hole.chamfer = 0.0;
-    s.spec.hole.clearance = clearance;
-    s.spec.physics.friction = mu;
-    s
+    cdsim_suite::edit(
+        &cdsim_suite::load("hole_z"),
+        &[
+            ("peg.tip", cdsim_suite::value(PegTip::Flat)),
+            ("hole.chamfer", 0.0.into()),
+            ("hole.clearance", clearance.into()),
+            ("physics.friction", mu.into()),
+        ],
+    )
 }
 
 /// One tick in two-point contact: the load's m, Whitney's line at the tip's depth, and whether
@@ -82,16 +83,19 @@ struct Insertion {
 /// sharp mouth, fixed stiffness, friction `mu`, diametral `clearance`); the theory's friction is
 /// `mu_theory` (`mu` but for the test that the check can fail).
 fn insert(mu: f64, mu_theory: f64, tilt: f64, clearance: f64) -> Insertion {
-    let mut s = scenario(mu, clearance);
-    s.spec.task.hole_position_error = [0.0; 2];
-    s.spec.task.misalignment_offset = [0.0; 2];
-    s.spec.task.misalignment_tilt = [0.0, tilt];
-    let (d, length) = (s.spec.peg.diameter, s.spec.peg.length);
-    let mut run = Run::new(&s, Some(Mode::Fixed)).unwrap();
-    let mut plant = plants::build(PlantKind::Physics, &run).unwrap();
+    use cdsim_suite::array;
+    let s = cdsim_suite::edit(
+        &scenario(mu, clearance),
+        &[
+            ("task.hole_position_error", array(&[0.0; 2])),
+            ("task.misalignment_offset", array(&[0.0; 2])),
+            ("task.misalignment_tilt", array(&[0.0, tilt])),
+        ],
+    );
+    let (d, length) = (s.spec().peg.diameter, s.spec().peg.length);
     let mut ticks = Vec::new();
     let mut last_depth = f64::NAN;
-    let mut observe = |tick: &Tick, _: &ControlOutput, sample: &Sample| -> cdsim::Result<()> {
+    let mut observe = |tick: &Tick, _: &TickOutput, sample: &Sample| -> cdsim::Result<()> {
         let advance = tick.tip.depth - last_depth;
         last_depth = tick.tip.depth;
         let c = sample.contact.as_ref().unwrap();
@@ -121,8 +125,7 @@ fn insert(mu: f64, mu_theory: f64, tilt: f64, clearance: f64) -> Insertion {
         }
         Ok(())
     };
-    let summary = run.execute(plant.as_mut(), &mut [&mut observe]);
-    assert!(summary.error.is_none(), "{:?}", summary.error);
+    let summary = cdsim_suite::run_physics(&s, Mode::Fixed, &mut observe);
     let p = summary.physics.unwrap();
     Insertion {
         jammed: p.jammed,
@@ -224,7 +227,7 @@ fn with_the_friction_of_the_theory_doubled_the_check_fails() {
     assert!((at - 1.0).abs() > 0.15, "{at}");
 }
 
-/// Why the check runs in the cell and not on the contact rig (`cdsim::physics::rig`, the peg free
+/// Why the check runs in the cell and not on the contact rig (`rig` below, the peg free
 /// under a known wrench), pinned so that a fix is noticed: the scenario's peg, free in the bore
 /// 20 mm deep and pushed sideways at its tip with 10 N, should come to rest in two-point contact
 /// with a penetration of micrometres (as it does pushed axially onto the bottom: 2 µm at 10 N).
@@ -243,7 +246,7 @@ fn a_free_peg_pushed_sideways_in_the_bore_sinks_into_the_wall() {
         Translation3::new(0.0, 0.0, -0.02),
         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
     );
-    let mut rig = ContactRig::new(&s, &upright);
+    let mut rig = rig::ContactRig::new(&s, &upright);
     let mut deepest: f64 = 0.0;
     for _ in 0..(0.05 / H) as usize {
         rig.step(H, &Vector3::new(10.0, 0.0, 0.0), &Vector3::zeros());
@@ -255,4 +258,142 @@ fn a_free_peg_pushed_sideways_in_the_bore_sinks_into_the_wall() {
         "the free peg now holds on the wall ({:.4} mm): enable the Whitney test",
         1e3 * deepest
     );
+}
+
+/// A contact rig: the scenario's peg as a free rigid body in its block's hole, driven by a wrench
+/// applied at the tip, with the same shapes, units, friction and contact settings as the cell.
+/// It isolates the contact mechanics from the arms. Built for Whitney's two-point check, it does
+/// not serve it: rapier does not hold this light free body on a wall under a sustained load (it
+/// sinks in; the test above pins it), so that check runs in the cell.
+///
+/// Frames: Σ_hole is the rig's world frame — the hole opens towards +z at its origin (the mouth)
+/// and runs along −z; the block is fixed. Σ_T is the peg's tip frame as in the cell: origin at the
+/// centre of the tip face, z_T pointing out of the tip (into the hole), the peg along −z_T.
+mod rig {
+
+    use nalgebra::{Isometry3, Vector3};
+    use rapier3d::prelude::{
+        ColliderHandle, GenericJointBuilder, JointAxesMask, PhysicsWorld, Real, RigidBodyBuilder,
+        RigidBodyHandle,
+    };
+
+    use cdsim::physics::sensor;
+    use cdsim::physics::shapes::{hole_colliders, peg_collider};
+    use cdsim::physics::units::Units;
+    use cdsim::physics::world::empty_world;
+    use cdsim::run::plant::ContactPoint;
+    use cdsim::scenario::Scenario;
+
+    /// The rig: a fixed block and a free peg.
+    pub struct ContactRig {
+        world: PhysicsWorld,
+        units: Units,
+        body: RigidBodyHandle,
+        peg: ColliderHandle,
+        points: Vec<ContactPoint>,
+    }
+
+    impl ContactRig {
+        /// The block of `scenario` at Σ_hole (hole along z, whatever the scenario's axis) and its peg
+        /// at rest with its tip frame at `t_hole_tip`; no gravity (the cell compensates it).
+        pub fn new(scenario: &Scenario, t_hole_tip: &Isometry3<f64>) -> Self {
+            let s = &scenario.spec();
+            let units = Units {
+                per_metre: s.physics.length_unit,
+            };
+            let mut world = empty_world(&s.physics, &units);
+            world.gravity = units.gravity(0.0);
+            let block = world.bodies.insert(RigidBodyBuilder::fixed());
+            for c in hole_colliders(
+                &units,
+                &Isometry3::identity(),
+                &s.peg,
+                &s.hole,
+                2,
+                &s.physics,
+            ) {
+                world
+                    .colliders
+                    .insert_with_parent(c, block, &mut world.bodies);
+            }
+            let body = world.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .pose(units.pose(t_hole_tip))
+                    .can_sleep(false),
+            );
+            // The peg is the one link of a multibody on a joint free in all six axes, rooted at the
+            // block: its contacts then take rapier's multibody (generic) path, the path of the arms'
+            // peg in the cell. (As a plain free rigid body it behaves the same way on the wall: see
+            // tests/two_point_contact.rs.)
+            let free = GenericJointBuilder::new(JointAxesMask::empty())
+                .local_frame1(units.pose(t_hole_tip))
+                .build();
+            let joint = world
+                .multibody_joints
+                .insert(block, body, free, true)
+                .expect("a free joint between two bodies");
+            let mb = world
+                .multibody_joints
+                .get_mut(joint)
+                .map(|(mb, _)| mb)
+                .expect("the peg's multibody");
+            mb.forward_kinematics(&world.bodies, true);
+            mb.update_rigid_bodies(&mut world.bodies, true);
+            let peg = world.colliders.insert_with_parent(
+                peg_collider(&units, &Isometry3::identity(), &s.peg, &s.physics),
+                body,
+                &mut world.bodies,
+            );
+            Self {
+                world,
+                units,
+                body,
+                peg,
+                points: Vec::new(),
+            }
+        }
+
+        /// Advances by `h` with `force` and `moment` (N, N·m, in Σ_hole) applied at the tip (the origin
+        /// of Σ_T); refreshes [`Self::contacts`].
+        pub fn step(&mut self, h: f64, force: &Vector3<f64>, moment: &Vector3<f64>) {
+            let tip = self.tip_pose();
+            let rb = &mut self.world.bodies[self.body];
+            rb.reset_forces(true);
+            rb.add_force_at_point(
+                self.units.force(force),
+                self.units.point(&tip.translation.vector),
+                true,
+            );
+            rb.add_torque(self.units.torque(moment), true);
+            self.world.integration_parameters.dt = h as Real;
+            self.world.step();
+            let tip = self.tip_pose();
+            sensor::read(
+                &self.world,
+                &self.units,
+                self.peg,
+                &Isometry3::translation(tip.translation.x, tip.translation.y, tip.translation.z),
+                h,
+                &mut self.points,
+            );
+        }
+
+        /// The deepest penetration among the solver's contacts of the last step, m (0 if none).
+        pub fn max_penetration(&self) -> f64 {
+            let mut deepest: f64 = 0.0;
+            for pair in self.world.narrow_phase.contact_pairs_with(self.peg) {
+                for m in pair.solver_manifolds() {
+                    for sc in &m.data.solver_contacts {
+                        deepest = deepest.max(-self.units.length_si(sc.dist));
+                    }
+                }
+            }
+            deepest
+        }
+
+        /// `T_hole_tip` now.
+        pub fn tip_pose(&self) -> Isometry3<f64> {
+            self.units.pose_si(self.world.bodies[self.body].position())
+        }
+    }
 }

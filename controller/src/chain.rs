@@ -248,6 +248,11 @@ impl SerialChain {
         (lower, upper)
     }
 
+    /// Effort (torque) limits, N·m.
+    pub fn effort_limits(&self) -> [f64; ARM_DOF] {
+        std::array::from_fn(|i| self.joints[i].limits.effort)
+    }
+
     /// Velocity limits, rad/s.
     pub fn velocity_limits(&self) -> [f64; ARM_DOF] {
         std::array::from_fn(|i| self.joints[i].limits.velocity)

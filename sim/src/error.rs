@@ -50,18 +50,71 @@ pub enum Error {
     /// A contact-force regression baseline cannot be used; the message says how to re-bless.
     #[error("{path}: {message}")]
     Baseline { path: PathBuf, message: String },
+    /// A controller's command that the plant cannot take (NaN, a negative stiffness, a torque
+    /// beyond the effort limit, …); the message names the joint and the value.
+    #[error("the command was refused: {0}")]
+    Command(String),
+    /// A plot or figure could not be drawn or written.
+    #[error("{path}: plot: {message}")]
+    Plot { path: PathBuf, message: String },
+    /// A results table (CSV, Parquet, JSON lines) could not be built or written.
+    #[error("{path}: table: {message}")]
+    Table { path: PathBuf, message: String },
+    /// A value could not be serialised (JSON).
+    #[error("{path}: cannot serialise {what}: {message}")]
+    Serialise {
+        path: PathBuf,
+        what: &'static str,
+        message: String,
+    },
     /// The run was stopped by a signal (SIGINT, SIGTERM).
-    #[error("interrupted by {signal}")]
-    Interrupted { signal: &'static str },
+    #[error("interrupted by {}", signal.name())]
+    Interrupted { signal: Signal },
     /// A command was asked for something the scenario cannot give (e.g. a probe time).
     #[error("{path}: {message}")]
     Request { path: PathBuf, message: String },
+}
+
+/// A signal that stops a run: SIGINT (Ctrl-C) or SIGTERM (a CI timeout, a scheduler).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Signal {
+    #[serde(rename = "SIGINT")]
+    Int,
+    #[serde(rename = "SIGTERM")]
+    Term,
+}
+
+impl Signal {
+    /// `SIGINT` or `SIGTERM`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Signal::Int => "SIGINT",
+            Signal::Term => "SIGTERM",
+        }
+    }
+
+    /// The exit code of a process stopped by it: 128 + the signal's number.
+    pub fn exit_code(self) -> u8 {
+        match self {
+            Signal::Int => 130,
+            Signal::Term => 143,
+        }
+    }
 }
 
 /// Result alias of the `cdsim` library.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// A JSON serialisation error, naming the file it was for.
+    pub fn serialise(path: impl Into<PathBuf>, what: &'static str, e: impl std::fmt::Display) -> Self {
+        Error::Serialise {
+            path: path.into(),
+            what,
+            message: e.to_string(),
+        }
+    }
+
     /// A recording error from rerun, naming the file.
     pub fn record(path: impl Into<PathBuf>, e: impl std::fmt::Display) -> Self {
         Error::Record {

@@ -4,43 +4,27 @@
 //! dual-arm world, sensors, the Rerun recorder and the `cdsim` command line. Conventions (units,
 //! frame names, twist row order `[linear; angular]`) are those of [`cdsim_controller`].
 //!
-//! One tick's data path, each step in its module:
+//! One tick's data path, each step in its folder:
 //!
 //! | step | module |
 //! |---|---|
-//! | scenario file → checked tables, URDF read once | [`spec`], [`scenario`] |
-//! | the controller and its references | [`run::Run::new`], [`trajectory`] |
-//! | controller → plant → [`plant::Sample`] | [`run::Run::execute`], [`plant`] ([`kinematic`], [`physics`], chosen in [`plants`]) |
-//! | insertion events, once | [`events`] |
-//! | observers: metrics, recorder, progress | [`observer`], [`metrics`], [`record`], [`progress`] |
-//! | summary | [`summary`] |
+//! | scenario file → checked tables, URDF read once, the peg and hole | [`scenario`] |
+//! | the controller and its references | [`run::paper`] (the paper's), [`scenario::trajectory`] |
+//! | measurement → controller → command → plant → [`run::Sample`] | [`run::closed_loop`], [`run::plant`] ([`run::kinematic`], [`physics`]) |
+//! | insertion events, once | [`run::events`] |
+//! | observers: metrics, recorder, progress | [`run::observer`], [`metrics`], [`record`], [`run::progress`] |
+//! | summary | [`run::summary`] |
+//!
+//! [`run::RunJob`] is the one way to run a scenario; [`studies`] holds what is built on runs.
 
-pub mod baseline;
-pub mod converge;
-pub mod cost;
 pub mod error;
-pub mod events;
-pub mod inspect;
-pub mod interrupt;
-pub mod job;
-pub mod kinematic;
+pub mod json_matrix;
 pub mod metrics;
-pub mod observer;
-pub mod optimise;
 pub mod physics;
-pub mod plant;
-pub mod plants;
-pub mod plot;
-pub mod progress;
 pub mod record;
-pub mod report;
 pub mod run;
 pub mod scenario;
-pub mod scene;
-pub mod spec;
-pub mod summary;
-pub mod sweep;
-pub mod trajectory;
+pub mod studies;
 
 pub use error::{Error, Result};
 pub use scenario::Scenario;

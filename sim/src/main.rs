@@ -5,10 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use cdsim::baseline;
-use cdsim::inspect::{InspectReport, Overrides};
-use cdsim::job::RunJob;
-use cdsim::plants::PlantKind;
+use cdsim::studies::baseline;
+use cdsim::studies::inspect::{InspectReport, Overrides};
+use cdsim::run::{PlantKind, RunJob};
 use cdsim::record::RecorderOptions;
 use cdsim::scenario::Scenario;
 use cdsim_controller::controller::Mode;
@@ -54,7 +53,7 @@ enum Command {
         record_forces_every_step: bool,
         /// Refuse a run estimated above this many minutes of compute (the estimate is printed
         /// by `cdsim inspect`).
-        #[arg(long, default_value_t = cdsim::cost::DEFAULT_MAX_MINUTES)]
+        #[arg(long, default_value_t = cdsim::run::cost::DEFAULT_MAX_MINUTES)]
         max_minutes: f64,
     },
     /// Measure the realised relative stiffness in the physics and compare it with Eq. 3.
@@ -193,8 +192,8 @@ struct SweepArgs {
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// Which cases keep a recording in OUT/rrd/.
-    #[arg(long, value_enum, default_value_t = cdsim::sweep::Recordings::None)]
-    record: cdsim::sweep::Recordings,
+    #[arg(long, value_enum, default_value_t = cdsim::studies::sweep::Recordings::None)]
+    record: cdsim::studies::sweep::Recordings,
 }
 
 #[derive(Subcommand)]
@@ -211,7 +210,7 @@ enum SweepAction {
 }
 
 fn sweep(args: SweepArgs) -> Result<()> {
-    use cdsim::sweep::{self, Shard, SweepOptions};
+    use cdsim::studies::sweep::{self, Shard, SweepOptions};
     let shard = match &args.shard {
         Some(s) => Shard::parse(s).map_err(anyhow::Error::msg)?,
         None => Shard::from_env(|k| std::env::var(k).ok(), args.shards)
@@ -245,9 +244,9 @@ fn sweep(args: SweepArgs) -> Result<()> {
         report.wall_time_s,
         args.out.display()
     ))?;
-    if report.interrupted {
+    if let Some(signal) = report.interrupted {
         return Err(anyhow::Error::new(Interrupted(
-            130,
+            signal.exit_code(),
             format!(
                 "{}: interrupted; the finished cases are kept, run the same command to resume",
                 args.file.display()
@@ -297,6 +296,7 @@ fn dispatch(command: Command) -> Result<()> {
                 progress: !kinematic,
                 interruptible: true,
                 max_minutes,
+                ..Default::default()
             };
             let s = job.execute(&loaded)?;
             let mut text = s.to_string();
@@ -306,10 +306,9 @@ fn dispatch(command: Command) -> Result<()> {
             emit(&text)?;
             if let Some(e) = &s.error {
                 let message = format!("{}: {e}", scenario.display());
-                if s.interrupted {
+                if let Some(signal) = s.stop.signal() {
                     // 128 + the signal, as a shell reports a process it killed.
-                    let code = if e.contains("SIGTERM") { 143 } else { 130 };
-                    return Err(anyhow::Error::new(Interrupted(code, message)));
+                    return Err(anyhow::Error::new(Interrupted(signal.exit_code(), message)));
                 }
                 anyhow::bail!(message);
             }
@@ -320,7 +319,7 @@ fn dispatch(command: Command) -> Result<()> {
             json,
         } => {
             let s = Scenario::load(&scenario)?;
-            let r = cdsim::physics::probe::probe_stiffness(&s, at_time, &Default::default())?;
+            let r = cdsim::studies::probe::probe_stiffness(&s, at_time, &Default::default())?;
             if json {
                 emit(&(serde_json::to_string_pretty(&r)? + "\n"))?;
             } else {
@@ -344,7 +343,7 @@ fn dispatch(command: Command) -> Result<()> {
             contact_hz,
             json,
         } => {
-            use cdsim::converge::{Knob, Study};
+            use cdsim::studies::converge::{Knob, Study};
             let s = Scenario::load(&scenario)?;
             let study = Study {
                 axes: vec![
@@ -356,7 +355,7 @@ fn dispatch(command: Command) -> Result<()> {
                 .filter(|(_, v)| !v.is_empty())
                 .collect(),
             };
-            let rows = cdsim::converge::run(&s, &study, &mut std::io::stdout())?;
+            let rows = cdsim::studies::converge::run(&s, &study, &mut std::io::stdout())?;
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&rows)? + "\n")
                     .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
@@ -364,7 +363,7 @@ fn dispatch(command: Command) -> Result<()> {
         }
         Command::Sweep { action, args } => match (action, args) {
             (Some(SweepAction::Merge { dirs, out }), _) => {
-                let (records, missing) = cdsim::sweep::merge(&dirs, &out)?;
+                let (records, missing) = cdsim::studies::sweep::merge(&dirs, &out)?;
                 emit(&format!(
                     "{} cases merged into {}{}\n",
                     records.len(),
@@ -388,9 +387,9 @@ fn dispatch(command: Command) -> Result<()> {
             write_start,
         } => {
             let s = Scenario::load(&scenario)?;
-            let opt = cdsim::optimise::optimise(&s, budget, starts, seed)?;
+            let opt = cdsim::studies::optimise::optimise(&s, budget, starts, seed)?;
             if let Some(p) = write_start {
-                let text = cdsim::optimise::as_start(&s, &opt)?;
+                let text = cdsim::studies::optimise::as_start(&s, &opt)?;
                 std::fs::write(&p, text)
                     .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
             }
@@ -402,8 +401,8 @@ fn dispatch(command: Command) -> Result<()> {
         }
         Command::Plot { dirs, front } => {
             let files = match (&front, &dirs[..]) {
-                (Some(stem), _) => cdsim::plot::front(&dirs, stem)?,
-                (None, [dir]) => cdsim::plot::plot_dir(dir)?,
+                (Some(stem), _) => cdsim::studies::plot::front(&dirs, stem)?,
+                (None, [dir]) => cdsim::studies::plot::plot_dir(dir)?,
                 (None, _) => {
                     anyhow::bail!("cdsim plot DIR takes one folder (several with --front)")
                 }

@@ -201,20 +201,29 @@ fn the_cycle_check_finds_a_planted_circle() {
 }
 
 #[test]
-fn only_the_plant_builder_and_the_physics_name_the_physics_plant() {
+fn only_the_runner_and_the_probe_name_the_physics() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let edges = graph(&src);
     let users: Vec<&str> = edges
         .iter()
-        // `physics::probe` (the physical checks of Eq. 3) is a measurement API that other
-        // commands (converge) use; the plant and the world stay behind `plants`.
-        .filter(|(m, to)| {
-            !m.starts_with("physics")
-                && to
-                    .iter()
-                    .any(|t| t.starts_with("physics") && !t.starts_with("physics::probe"))
-        })
+        // The runner builds the physics plant; the probe of Eq. 3 builds worlds to push on.
+        .filter(|(m, to)| !m.starts_with("physics") && to.iter().any(|t| t.starts_with("physics")))
         .map(|(m, _)| name(m))
         .collect();
-    assert_eq!(users, ["plants"], "modules that know the physics plant");
+    assert_eq!(
+        users,
+        ["run::runner", "studies::probe"],
+        "modules that know the physics"
+    );
+}
+
+#[test]
+fn the_physics_knows_the_plant_interface_and_not_the_loop() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let edges = graph(&src);
+    for (m, to) in edges.iter().filter(|(m, _)| m.starts_with("physics")) {
+        for t in to.iter().filter(|t| t.starts_with("run")) {
+            assert_eq!(t, "run::plant", "{m} uses {t}");
+        }
+    }
 }

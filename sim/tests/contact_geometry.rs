@@ -18,8 +18,8 @@
 
 use cdsim::physics::shapes::{hole_colliders, peg_collider};
 use cdsim::physics::units::Units;
-use cdsim::scene::{self, PegProfile};
-use cdsim::spec::{HoleSpec, PegSpec, PegTip, PhysicsSpec};
+use cdsim::scenario::scene::{self, PegProfile};
+use cdsim::scenario::{HoleSpec, PegSpec, PegTip, PhysicsSpec};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::parry::query::{DefaultQueryDispatcher, PersistentQueryDispatcher};
 use rapier3d::prelude::*;

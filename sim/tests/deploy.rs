@@ -4,7 +4,7 @@
 
 use std::process::Command;
 
-use cdsim::sweep::table::read_records;
+use cdsim::studies::sweep::table::read_records;
 
 mod common;
 use common::assets;

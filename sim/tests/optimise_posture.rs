@@ -72,7 +72,7 @@ fn the_optimum_keeps_the_budget_and_the_task_and_its_e_k_is_eq_3s() {
     let st0 = cell.state(&q0);
     assert!((st.t_world_obj.translation.vector - st0.t_world_obj.translation.vector).norm() < 1e-9);
     let run = cdsim::run::Run::new(&s, None).unwrap();
-    let end = run.trajectory.sample(s.spec.task.duration).pose;
+    let end = run.trajectory.sample(s.spec().task.duration).pose;
     assert!((st.t_obj_tool.translation.vector - end.translation.vector).norm() < 1e-9);
     // e_K recomputed from Eq. 3 at the printed posture and K_J.
     let k_c = cartesian_stiffness(&st.j_rel, &k, None).unwrap();
@@ -111,7 +111,7 @@ fn the_optimum_written_as_a_start_loads_with_that_start() {
     );
     let o: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let s = Scenario::load(&start).unwrap();
-    assert_eq!(s.spec.arm_a.q_init, vec(&o["q_a"]));
-    assert_eq!(s.spec.arm_b.q_init, vec(&o["q_b"]));
+    assert_eq!(s.spec().arm_a.q_init, vec(&o["q_a"]));
+    assert_eq!(s.spec().arm_b.q_init, vec(&o["q_b"]));
     assert_eq!(s.joint_stiffness().as_slice(), &vec(&o["k_joint"])[..]);
 }

@@ -85,6 +85,7 @@ fn physics_run_recording_holds_the_scene_and_matches_the_summary() {
         "/metrics/k_joint/arm_b",
         "/forces/ft/force",
         "/forces/lateral_n",
+        "/forces/filtered/lateral_n",
         "/events",
     ] {
         assert!(entities.contains(e), "missing {e}; have {entities:?}");
@@ -99,6 +100,25 @@ fn physics_run_recording_holds_the_scene_and_matches_the_summary() {
         "{last:?} vs {}",
         v["e_K_final"]
     );
+    // The filtered forces the summary's peaks are taken from: the recording's largest is the peak.
+    for (entity, key) in [
+        ("forces/filtered/total_n", "peak_contact_force_n"),
+        ("forces/filtered/lateral_n", "peak_lateral_force_n"),
+        ("forces/filtered/axial_n", "peak_axial_force_n"),
+        ("forces/filtered/ft_force_n", "peak_ft_force_n"),
+        ("forces/filtered/ft_torque_nm", "peak_ft_torque_nm"),
+    ] {
+        let largest = rows_f64(&chunks, entity, rerun::Scalars::descriptor_scalars())
+            .iter()
+            .map(|(_, v)| v[0])
+            .fold(0.0, f64::max);
+        let peak = v[key].as_f64().unwrap();
+        assert!(peak > 0.0, "{key}");
+        assert!(
+            (largest - peak).abs() <= 1e-9 * peak,
+            "{entity}: recording's largest {largest} vs the summary's {key} {peak}"
+        );
+    }
     // The naturalness metrics, the summary's numbers at the last step.
     for key in [
         "posture_change_max_rad",
@@ -274,5 +294,69 @@ fn a_signal_stops_the_run_at_the_next_tick_and_loses_nothing() {
             (last.1[0] - final_e_k).abs() <= 1e-12 * final_e_k,
             "{signal}"
         );
+    }
+}
+
+/// A controller written outside the controller crate: hold the start posture with a fixed
+/// stiffness.
+struct Hold(Option<cdsim_controller::CellVector>);
+
+impl cdsim_controller::interface::Controller for Hold {
+    fn name(&self) -> &str {
+        "hold"
+    }
+
+    fn tick(
+        &mut self,
+        m: &cdsim_controller::interface::Measurement,
+    ) -> cdsim_controller::Result<cdsim_controller::interface::JointCommand> {
+        let q0 = *self.0.get_or_insert(m.q);
+        Ok(cdsim_controller::interface::JointCommand::hold(
+            q0,
+            cdsim_controller::CellVector::repeat(200.0),
+        ))
+    }
+}
+
+#[test]
+fn an_own_controller_runs_through_the_runner_with_the_full_summary_and_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("hold.rrd");
+    let scenario = cdsim::Scenario::load(assets().join("scenarios/hole_z.toml")).unwrap();
+    let scenario = scenario.with(&[("task.duration", 1.0.into())]).unwrap();
+    let summary = cdsim::run::RunJob::new(cdsim::run::PlantKind::Physics)
+        .controller(Hold(None))
+        .recording(&rrd)
+        .execute(&scenario)
+        .unwrap();
+    assert!(summary.stop.completed(), "{:?}", summary.stop);
+    assert_eq!((summary.controller.as_str(), summary.mode), ("hold", None));
+    assert_eq!(summary.steps, 1000);
+    // The loop evaluates a controller without diagnostics itself: Eq. 3 with its K_J.
+    let cell = scenario.cell();
+    let q = cdsim_controller::CellVector::from_iterator(
+        summary.q_a_final.iter().chain(&summary.q_b_final).copied(),
+    );
+    let k_c = cdsim_controller::stiffness::cartesian_stiffness(
+        &cell.state(&q).j_rel,
+        &cdsim_controller::CellVector::repeat(200.0),
+        None,
+    )
+    .unwrap();
+    let e_k = cdsim_controller::stiffness::stiffness_error(&k_c, &scenario.k_desired().unwrap());
+    assert!((summary.e_k_final - e_k).abs() < 1e-12);
+    assert!(summary.k_cms_final.iter().all(|k| k.is_nan()));
+    // Held still, out of contact: the physics part is there and quiet.
+    let p = summary.physics.as_ref().unwrap();
+    assert!(!p.success && p.first_contact_s.is_none());
+    assert!(summary.measured_relative_pose_error_m < 1e-3);
+    // The summary reads back typed, NaN and all.
+    let back: cdsim::run::Summary =
+        serde_json::from_str(&serde_json::to_string(&summary).unwrap()).unwrap();
+    assert!(back.k_cms_final[0].is_nan() && back.e_k_final == summary.e_k_final);
+    let chunks = chunks(&rrd);
+    let entities: BTreeSet<String> = chunks.iter().map(|c| c.entity_path().to_string()).collect();
+    for e in ["/world/tool/peg", "/metrics/e_K", "/metrics/q/arm_b", "/forces/ft/force"] {
+        assert!(entities.contains(e), "missing {e}");
     }
 }

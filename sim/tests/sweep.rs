@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use cdsim::sweep::table::{CaseRecord, read_records};
-use cdsim::sweep::{self, ParamValue, Recordings, Shard, Sweep, SweepOptions};
+use cdsim::studies::sweep::table::{CaseRecord, read_records};
+use cdsim::studies::sweep::{self, ParamValue, Recordings, Shard, Sweep, SweepOptions};
 
 mod common;
 use common::{assets, fails_with};
@@ -30,15 +30,20 @@ fn opts(out: &Path, threads: usize, shard: Shard) -> SweepOptions {
     }
 }
 
-/// The records without what may differ between two runs of the same case: wall-clock timing.
-fn numbers(mut records: Vec<CaseRecord>) -> Vec<CaseRecord> {
+/// The records (as JSON) without what may differ between two runs of the same case: wall-clock
+/// timing.
+fn numbers(mut records: Vec<CaseRecord>) -> Vec<serde_json::Value> {
     records.sort_by_key(|r| r.case);
-    for r in &mut records {
-        if let Some(serde_json::Value::Object(m)) = &mut r.summary {
-            m.remove("timing");
-        }
-    }
     records
+        .iter()
+        .map(|r| {
+            let mut v = serde_json::to_value(r).unwrap();
+            if let Some(serde_json::Value::Object(m)) = v.get_mut("summary") {
+                m.remove("timing");
+            }
+            v
+        })
+        .collect()
 }
 
 fn number(p: &(String, ParamValue)) -> f64 {
@@ -62,14 +67,12 @@ fn cases_are_variants_times_grid_times_samples_with_common_seeded_draws() {
     assert_eq!(c7.params[0].1, ParamValue::Text("cms_only".into()));
     assert_eq!(number(&c7.params[1]), 0.2);
     // The values are in the case's scenario, next to the [set] ones.
-    assert_eq!(c7.toml["physics"]["friction"].as_float(), Some(0.2));
-    assert_eq!(c7.toml["controller"]["mode"].as_str(), Some("cms_only"));
-    assert_eq!(c7.toml["task"]["duration"].as_float(), Some(2.0));
+    let case7 = &s.validate().unwrap()[7];
+    assert_eq!(case7.spec().physics.friction, 0.2);
+    assert_eq!(case7.spec().controller.mode.name(), "cms_only");
+    assert_eq!(case7.spec().task.duration, 2.0);
     let drawn = |c: usize| number(&s.cases[c].params[2]);
-    assert_eq!(
-        c7.toml["task"]["hole_position_error"][0].as_float(),
-        Some(drawn(7))
-    );
+    assert_eq!(case7.spec().task.hole_position_error[0], drawn(7));
     for c in 0..12 {
         let x = drawn(c);
         assert!((0.0..=0.001).contains(&x), "case {c}: {x}");
@@ -127,7 +130,7 @@ fn numbers_do_not_depend_on_the_thread_count_and_an_interrupted_sweep_resumes() 
         full,
         numbers(read_records(&two.join("summaries.jsonl")).unwrap())
     );
-    assert!(full.iter().all(|r| r.error.is_none()));
+    assert!(full.iter().all(|r| r["error"].is_null()));
 
     // Interrupted after three cases, the fourth cut off mid-line.
     let log = two.join("summaries.jsonl");
@@ -205,7 +208,10 @@ fn shards_run_as_three_processes_and_merged_equal_the_unsharded_run() {
     assert_eq!(rows(&merged), rows(&whole));
     assert_eq!(rows(&merged).len(), 8);
     // Shard 1 of 3 ran cases 1, 4, 7.
-    let cases: Vec<usize> = rows(&shard_dir(1)).iter().map(|r| r.case).collect();
+    let cases: Vec<usize> = rows(&shard_dir(1))
+        .iter()
+        .map(|r| r["case"].as_u64().unwrap() as usize)
+        .collect();
     assert_eq!(cases, [1, 4, 7]);
 
     // A shard of another sweep file, or twice the same shard, is refused.
@@ -283,11 +289,9 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
     for (i, r) in records.iter().enumerate() {
         let s = r.summary.as_ref().unwrap();
         assert_eq!(cases.value(i) as usize, r.case);
-        assert_eq!(
-            lateral.value(i),
-            s["peak_lateral_force_n"].as_f64().unwrap()
-        );
-        assert_eq!(success.value(i), s["success"].as_bool().unwrap());
+        let p = s.physics.as_ref().unwrap();
+        assert_eq!(lateral.value(i), p.peak_lateral_force_n);
+        assert_eq!(success.value(i), p.success);
         assert_eq!(
             Some(variant.value(i)),
             r.params.first().map(|p| match &p.1 {
@@ -300,9 +304,9 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
 
     // The plots of the same folder: their numbers counted here from the records, the files
     // what their extensions say, and the sweep's recording decodable with one series per variant.
-    let files = cdsim::plot::plot_dir(dir.path()).unwrap();
-    let table = cdsim::sweep::table::Table::of(&records);
-    let curves = cdsim::plot::curves(&table, "physics.friction");
+    let files = cdsim::studies::plot::plot_dir(dir.path()).unwrap();
+    let table = cdsim::studies::sweep::table::Table::of(&records).unwrap();
+    let curves = cdsim::studies::plot::curves(&table, "physics.friction");
     for (variant, points) in &curves {
         for p in points {
             let runs: Vec<&CaseRecord> = records
@@ -314,7 +318,7 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
                 .collect();
             let ok = runs
                 .iter()
-                .filter(|r| r.summary.as_ref().unwrap()["success"] == true)
+                .filter(|r| r.summary.as_ref().unwrap().physics.as_ref().unwrap().success)
                 .count();
             assert_eq!(
                 (p.n, p.success_rate),

@@ -21,3 +21,35 @@ pub fn load(name: &str) -> Scenario {
     let path = assets().join("scenarios").join(format!("{name}.toml"));
     Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// `s` with `edits` (dotted paths of the scenario file and their values), as
+/// [`Scenario::with`]; panics with the error, for tests.
+pub fn edit(s: &Scenario, edits: &[(&str, toml::Value)]) -> Scenario {
+    s.with(edits).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A TOML array of floats.
+pub fn array(values: &[f64]) -> toml::Value {
+    toml::Value::Array(values.iter().map(|v| toml::Value::Float(*v)).collect())
+}
+
+/// Any scenario value (an enum such as `PegTip`, a number) as TOML.
+pub fn value(v: impl serde::Serialize) -> toml::Value {
+    toml::Value::try_from(v).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Runs `s` in the physics with the paper's controller in `mode`, every tick shown to
+/// `observe`; panics if the run did not complete.
+pub fn run_physics(
+    s: &Scenario,
+    mode: cdsim_controller::controller::Mode,
+    observe: &mut dyn cdsim::run::Observer,
+) -> cdsim::run::Summary {
+    let summary = cdsim::run::RunJob::default()
+        .mode(mode)
+        .observer(observe)
+        .execute(s)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(summary.error.is_none(), "{:?}", summary.error);
+    summary
+}

@@ -2,21 +2,23 @@
 //! time series. They describe the controller's state at each tick's `t_control`.
 
 use cdsim_controller::CellVector;
-use cdsim_controller::controller::ControlOutput;
 use serde::Serialize;
 
 use crate::error::Error;
-use crate::observer::{Observer, Tick};
-use crate::plant::Sample;
+use crate::metrics::naturalness::PostureChange;
+use crate::run::observer::{Observer, Tick, TickOutput};
+use crate::run::plant::Sample;
 
 /// Sampled time series (at `rate_hz`).
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
 pub struct TimeSeries {
     pub rate_hz: f64,
     pub t: Vec<f64>,
-    #[serde(rename = "e_K")]
+    #[serde(rename = "e_K", deserialize_with = "crate::json_matrix::nan_as_null::list")]
     pub e_k: Vec<f64>,
+    #[serde(deserialize_with = "crate::json_matrix::nan_as_null::list")]
     pub k_cms1: Vec<f64>,
+    #[serde(deserialize_with = "crate::json_matrix::nan_as_null::list")]
     pub k_cms2: Vec<f64>,
 }
 
@@ -33,7 +35,6 @@ pub const LIMIT_WARNING_SHARE: f64 = 0.2;
 pub struct ControlMetrics {
     sample_every: u64,
     hold_until: f64,
-    q0: CellVector,
     pub e_k_initial: f64,
     pub e_k_min: f64,
     pub k_cms_initial: [f64; 2],
@@ -45,7 +46,8 @@ pub struct ControlMetrics {
     /// Largest measured relative-pose error (the plant's T_obj_tool against the target), m, rad.
     pub measured_m: f64,
     pub measured_rad: f64,
-    pub excursion: f64,
+    /// The commanded posture's change from the start (the springs' rest angles).
+    pub commanded: PostureChange,
     pub limit_ticks: u64,
     pub steps: u64,
     pub series: TimeSeries,
@@ -69,7 +71,6 @@ impl ControlMetrics {
         Self {
             sample_every,
             hold_until,
-            q0,
             e_k_initial: f64::NAN,
             e_k_min: f64::INFINITY,
             k_cms_initial: k_cms0,
@@ -80,7 +81,7 @@ impl ControlMetrics {
             rel_hold_rad: 0.0,
             measured_m: 0.0,
             measured_rad: 0.0,
-            excursion: 0.0,
+            commanded: PostureChange::new(q0),
             limit_ticks: 0,
             steps: 0,
             series: TimeSeries {
@@ -117,7 +118,7 @@ impl ControlMetrics {
     }
 
     /// Records one tick's output, computed from the state at `t`.
-    fn record(&mut self, t: f64, out: &ControlOutput) {
+    fn record(&mut self, t: f64, out: &TickOutput) {
         let d = &out.diagnostics;
         if self.steps == 0 {
             self.e_k_initial = d.e_k;
@@ -142,7 +143,7 @@ impl ControlMetrics {
         }
         self.measured_m = self.measured_m.max(mm);
         self.measured_rad = self.measured_rad.max(measured.fixed_rows::<3>(3).norm());
-        self.excursion = self.excursion.max((out.q_cmd - self.q0).amax());
+        self.commanded.record(&out.command.q_cmd);
         self.limit_ticks += u64::from(d.limit_active);
         if em > TRACKING_WARNING_M && !self.warned_tracking {
             self.warned_tracking = true;
@@ -176,7 +177,7 @@ impl ControlMetrics {
 }
 
 impl Observer for ControlMetrics {
-    fn observe(&mut self, tick: &Tick<'_>, out: &ControlOutput, _: &Sample) -> Result<(), Error> {
+    fn observe(&mut self, tick: &Tick<'_>, out: &TickOutput, _: &Sample) -> Result<(), Error> {
         self.record(tick.t_control, out);
         Ok(())
     }

@@ -1,18 +1,18 @@
 //! Insertion and contact-force metrics, for plants with contact sensing. Where a metric is
 //! defined, its regression tolerance is too ([`InsertionSummary::regression_metrics`]).
 
-use cdsim_controller::controller::ControlOutput;
-use nalgebra::Vector3;
+use nalgebra::{Isometry3, Vector3};
 use serde::Serialize;
 
 use super::regression::{FORCE, RegressionMetric};
 use crate::error::Error;
-use crate::events::EventKind;
-use crate::observer::{Observer, Tick};
-use crate::plant::Sample;
+use crate::run::events::EventKind;
+use crate::run::observer::{Observer, Tick, TickOutput};
+use crate::run::plant::{ContactReading, Sample};
+use crate::scenario::scene::Hole;
 
 /// The physics part of the summary.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
 pub struct InsertionSummary {
     /// The insertion completed (tip inside the hole at ≥ 95 % of its depth) at some time.
     pub success: bool,
@@ -30,7 +30,7 @@ pub struct InsertionSummary {
     pub jam_time_s: Option<f64>,
     pub jam_depth_m: Option<f64>,
     /// The jam was below μ·d, where Whitney's wedging condition holds (see
-    /// [`crate::events::EventKind::Jam`]).
+    /// [`crate::run::events::EventKind::Jam`]).
     pub wedged: bool,
     /// Largest total contact force on the peg (N), on its 10 ms moving average (as the other
     /// peaks below).
@@ -106,34 +106,86 @@ impl InsertionSummary {
 /// float-level perturbations moved them by ±25 %; a 10 ms average is what a filtered F/T shows.
 pub const PEAK_FILTER_S: f64 = 0.010;
 
-/// Accumulates [`InsertionSummary`] tick by tick.
+/// The F/T and contact forces of one tick after the [`PEAK_FILTER_S`] moving average: what the
+/// summary's peaks are taken from, and what the recording logs as `forces/filtered/*`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilteredForces {
+    /// |F| of the contacts on the peg (N).
+    pub total_n: f64,
+    /// Across the hole axis (N).
+    pub lateral_n: f64,
+    /// |along the hole axis| (N).
+    pub axial_n: f64,
+    /// |F| of the F/T sensor (N).
+    pub ft_force_n: f64,
+    /// |τ| of the F/T sensor (N·m).
+    pub ft_torque_nm: f64,
+}
+
+/// The [`PEAK_FILTER_S`] moving average of a sample's wrench: one filter for the summary and the
+/// recording, so the two cannot disagree.
 #[derive(Clone, Debug)]
-pub struct InsertionMetrics {
-    pub summary: InsertionSummary,
-    axis: Vector3<f64>,
-    object_start: Vector3<f64>,
-    dt: f64,
-    contact_ticks: u64,
-    force_sum: f64,
-    /// The last ticks' world force, F/T force and F/T torque, for the filtered peaks.
+pub struct ForceFilter {
+    hole: Hole,
+    /// The last ticks' world force, F/T force and F/T torque.
     window: std::collections::VecDeque<[Vector3<f64>; 3]>,
     window_len: usize,
 }
 
-impl InsertionMetrics {
-    /// Starts from the plant's first sample; `axis` is the hole axis in Σ_obj, `dt` the control
-    /// period.
-    pub fn new(start: &Sample, axis: Vector3<f64>, dt: f64) -> Self {
+impl ForceFilter {
+    /// For the scenario's hole at control period `dt`.
+    pub fn new(hole: Hole, dt: f64) -> Self {
         let window_len = ((PEAK_FILTER_S / dt).round() as usize).max(1);
         Self {
+            hole,
+            window: std::collections::VecDeque::with_capacity(window_len),
+            window_len,
+        }
+    }
+
+    /// Adds one tick's reading and returns the filtered forces.
+    pub fn push(&mut self, contact: &ContactReading, t_world_obj: &Isometry3<f64>) -> FilteredForces {
+        let wrench = &contact.wrench;
+        if self.window.len() == self.window_len {
+            self.window.pop_front();
+        }
+        self.window
+            .push_back([wrench.force_world, wrench.force, wrench.torque]);
+        let n = self.window.len() as f64;
+        let mean = |k: usize| self.window.iter().map(|w| w[k]).sum::<Vector3<f64>>() / n;
+        let (filtered, ft_force, ft_torque) = (mean(0), mean(1), mean(2));
+        let split = self.hole.split(&filtered, t_world_obj);
+        FilteredForces {
+            total_n: filtered.norm(),
+            lateral_n: split.lateral,
+            axial_n: split.axial.abs(),
+            ft_force_n: ft_force.norm(),
+            ft_torque_nm: ft_torque.norm(),
+        }
+    }
+}
+
+/// Accumulates [`InsertionSummary`] tick by tick.
+#[derive(Clone, Debug)]
+pub struct InsertionMetrics {
+    pub summary: InsertionSummary,
+    object_start: Vector3<f64>,
+    dt: f64,
+    contact_ticks: u64,
+    force_sum: f64,
+    filter: ForceFilter,
+}
+
+impl InsertionMetrics {
+    /// Starts from the plant's first sample, for the scenario's hole at control period `dt`.
+    pub fn new(start: &Sample, hole: Hole, dt: f64) -> Self {
+        Self {
             summary: InsertionSummary::default(),
-            axis,
             object_start: start.t_world_obj.translation.vector,
             dt,
             contact_ticks: 0,
             force_sum: 0.0,
-            window: std::collections::VecDeque::with_capacity(window_len),
-            window_len,
+            filter: ForceFilter::new(hole, dt),
         }
     }
 }
@@ -142,7 +194,7 @@ impl Observer for InsertionMetrics {
     fn observe(
         &mut self,
         tick: &Tick<'_>,
-        out: &ControlOutput,
+        out: &TickOutput,
         sample: &Sample,
     ) -> Result<(), Error> {
         let Some(contact) = &sample.contact else {
@@ -170,26 +222,15 @@ impl Observer for InsertionMetrics {
         s.object_displacement_m = s
             .object_displacement_m
             .max((obj.translation.vector - self.object_start).norm());
-        let deflection = (sample.q - out.q_cmd).amax();
+        let deflection = (sample.q - out.command.q_cmd).amax();
         s.max_joint_deflection_rad = s.max_joint_deflection_rad.max(deflection);
         let wrench = &contact.wrench;
-        if self.window.len() == self.window_len {
-            self.window.pop_front();
-        }
-        self.window
-            .push_back([wrench.force_world, wrench.force, wrench.torque]);
-        let n = self.window.len() as f64;
-        let mean = |k: usize| self.window.iter().map(|w| w[k]).sum::<Vector3<f64>>() / n;
-        let (filtered, ft_force, ft_torque) = (mean(0), mean(1), mean(2));
-        s.peak_ft_force_n = s.peak_ft_force_n.max(ft_force.norm());
-        s.peak_ft_torque_nm = s.peak_ft_torque_nm.max(ft_torque.norm());
-        let axis_obj = obj.rotation * self.axis;
-        let axial = filtered.dot(&axis_obj);
-        s.peak_contact_force_n = s.peak_contact_force_n.max(filtered.norm());
-        s.peak_lateral_force_n = s
-            .peak_lateral_force_n
-            .max((filtered - axis_obj * axial).norm());
-        s.peak_axial_force_n = s.peak_axial_force_n.max(axial.abs());
+        let f = self.filter.push(contact, obj);
+        s.peak_ft_force_n = s.peak_ft_force_n.max(f.ft_force_n);
+        s.peak_ft_torque_nm = s.peak_ft_torque_nm.max(f.ft_torque_nm);
+        s.peak_contact_force_n = s.peak_contact_force_n.max(f.total_n);
+        s.peak_lateral_force_n = s.peak_lateral_force_n.max(f.lateral_n);
+        s.peak_axial_force_n = s.peak_axial_force_n.max(f.axial_n);
         if !contact.in_contact() {
             return Ok(());
         }

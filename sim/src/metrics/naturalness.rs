@@ -19,10 +19,9 @@ use nalgebra::{Isometry3, Matrix6, Vector3};
 use serde::Serialize;
 
 use crate::error::Error;
-use crate::observer::{Observer, Tick};
-use crate::plant::Sample;
-use crate::scenario::Scenario;
-use cdsim_controller::controller::ControlOutput;
+use crate::run::observer::{Observer, Tick, TickOutput};
+use crate::run::plant::Sample;
+use crate::scenario::loaded::Scenario;
 
 /// Standard gravity (m/s²), along −z of the world.
 pub const G: f64 = 9.81;
@@ -55,7 +54,7 @@ impl GravityModel {
                 Some((j, l.offset * com, urdf.inertial.mass.value))
             })
             .collect();
-        let efforts: Vec<f64> = chain.joints.iter().map(|j| j.limits.effort).collect();
+        let efforts = chain.effort_limits();
         let torque_limits = CellVector::from_fn(|i, _| efforts[i % ARM_DOF]);
         Self {
             links,
@@ -126,7 +125,7 @@ pub fn limit_margin(q: f64, lower: f64, upper: f64) -> f64 {
 }
 
 /// The naturalness metrics of a run (summary keys).
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
 pub struct NaturalnessSummary {
     /// Largest joint change from the start, `[arm A, arm B]` (rad).
     pub posture_change_max_rad: [f64; 2],
@@ -140,6 +139,51 @@ pub struct NaturalnessSummary {
     pub gravity_effort_ratio: f64,
 }
 
+/// The change of a posture from its start, per arm: the largest |q_i − q_i(0)| and the sum of
+/// squares for the RMS. One accumulator for the measured posture (the naturalness metrics) and
+/// the commanded one (the summary's `max_joint_excursion_rad`).
+#[derive(Clone, Debug)]
+pub struct PostureChange {
+    q0: CellVector,
+    max: [f64; 2],
+    sum_sq: [f64; 2],
+    ticks: u64,
+}
+
+impl PostureChange {
+    /// From the start `q0`.
+    pub fn new(q0: CellVector) -> Self {
+        Self {
+            q0,
+            max: [0.0; 2],
+            sum_sq: [0.0; 2],
+            ticks: 0,
+        }
+    }
+
+    /// One posture.
+    pub fn record(&mut self, q: &CellVector) {
+        let d = q - self.q0;
+        for arm in 0..2 {
+            let part = d.fixed_rows::<ARM_DOF>(arm * ARM_DOF);
+            self.max[arm] = self.max[arm].max(part.amax());
+            self.sum_sq[arm] += part.norm_squared();
+        }
+        self.ticks += 1;
+    }
+
+    /// `[arm A, arm B]`: the largest change of any joint so far (rad).
+    pub fn max(&self) -> [f64; 2] {
+        self.max
+    }
+
+    /// `[arm A, arm B]`: the RMS over the ticks and the arm's 7 joints (rad).
+    pub fn rms(&self) -> [f64; 2] {
+        let n = (self.ticks.max(1) * ARM_DOF as u64) as f64;
+        self.sum_sq.map(|s| (s / n).sqrt())
+    }
+}
+
 /// Accumulates the naturalness metrics from the measured joint angles.
 #[derive(Clone, Debug)]
 pub struct Naturalness {
@@ -149,9 +193,7 @@ pub struct Naturalness {
     upper: CellVector,
     q0: CellVector,
     last: CellVector,
-    max: [f64; 2],
-    sum_sq: [f64; 2],
-    ticks: u64,
+    change: PostureChange,
     margin_min: f64,
 }
 
@@ -168,9 +210,7 @@ impl Naturalness {
             upper,
             q0,
             last: q0,
-            max: [0.0; 2],
-            sum_sq: [0.0; 2],
-            ticks: 0,
+            change: PostureChange::new(q0),
             margin_min: f64::INFINITY,
         };
         n.margin_min = n.margin(&q0);
@@ -185,23 +225,16 @@ impl Naturalness {
 
     /// One measured configuration.
     pub fn record(&mut self, q: &CellVector) {
-        let d = q - self.q0;
-        for arm in 0..2 {
-            let part = d.fixed_rows::<ARM_DOF>(arm * ARM_DOF);
-            self.max[arm] = self.max[arm].max(part.amax());
-            self.sum_sq[arm] += part.norm_squared();
-        }
-        self.ticks += 1;
+        self.change.record(q);
         self.margin_min = self.margin_min.min(self.margin(q));
         self.last = *q;
     }
 
     /// The metrics so far.
     pub fn summary(&self) -> NaturalnessSummary {
-        let n = (self.ticks.max(1) * ARM_DOF as u64) as f64;
         NaturalnessSummary {
-            posture_change_max_rad: self.max,
-            posture_change_rms_rad: self.sum_sq.map(|s| (s / n).sqrt()),
+            posture_change_max_rad: self.change.max(),
+            posture_change_rms_rad: self.change.rms(),
             joint_limit_margin_min: self.margin_min,
             manipulability_initial: manipulability(&self.cell, &self.q0),
             manipulability_final: manipulability(&self.cell, &self.last),
@@ -212,7 +245,7 @@ impl Naturalness {
 }
 
 impl Observer for Naturalness {
-    fn observe(&mut self, _: &Tick<'_>, _: &ControlOutput, sample: &Sample) -> Result<(), Error> {
+    fn observe(&mut self, _: &Tick<'_>, _: &TickOutput, sample: &Sample) -> Result<(), Error> {
         self.record(&sample.q);
         Ok(())
     }

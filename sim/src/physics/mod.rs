@@ -9,19 +9,17 @@
 
 pub mod arm;
 pub mod groups;
-pub mod probe;
-pub mod rig;
 pub mod sensor;
 pub mod shapes;
 pub mod units;
 pub mod world;
 
-use cdsim_controller::controller::ControlOutput;
+use cdsim_controller::interface::JointCommand;
 use cdsim_controller::{CellVector, DualArmCell};
 
 use crate::error::{Error, Result};
-use crate::plant::{ContactReading, Plant, Sample};
-use crate::scenario::Scenario;
+use crate::run::plant::{PlantKind, ContactReading, Plant, Sample};
+use crate::scenario::loaded::Scenario;
 use world::CellWorld;
 
 /// The physics plant of the closed loop: commands become spring rest angles and stiffnesses.
@@ -53,23 +51,30 @@ impl PhysicsPlant {
     fn measure(&mut self) {
         let (obj, tool) = self.world.object_and_tool();
         self.sample.q = self.world.joint_angles();
+        self.sample.qdot = self.world.joint_velocities();
         self.sample.t_world_obj = obj;
         self.sample.t_world_tool = tool;
     }
 }
 
 impl Plant for PhysicsPlant {
-    fn name(&self) -> &'static str {
-        "physics"
+    fn kind(&self) -> PlantKind {
+        PlantKind::Physics
     }
 
     fn sample(&self) -> &Sample {
         &self.sample
     }
 
-    fn advance(&mut self, cmd: &ControlOutput, dt: f64) -> Result<&Sample, Error> {
-        self.world
-            .set_impedance_with_velocity(&cmd.q_cmd, &cmd.qdot_cmd, &cmd.k_joint);
+    fn advance(&mut self, cmd: &JointCommand, dt: f64) -> Result<&Sample, Error> {
+        if let Some(j) = (0..cmd.k_joint.len()).find(|&j| cmd.k_joint[j] == 0.0 && cmd.tau_ff[j] != 0.0) {
+            return Err(Error::Command(format!(
+                "joint {}: a feed-forward torque of {} N·m on a joint of zero stiffness: the physics realises τ_ff as the spring's rest shift τ/k, which needs k > 0",
+                j + 1,
+                cmd.tau_ff[j]
+            )));
+        }
+        self.world.set_command(cmd);
         let reading = self
             .sample
             .contact

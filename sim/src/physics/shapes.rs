@@ -6,8 +6,8 @@ use rapier3d::prelude::{Collider, ColliderBuilder};
 
 use super::groups::Role;
 use super::units::Units;
-use crate::scene::{self, PegProfile};
-use crate::spec::{HoleSpec, PegSpec, PhysicsSpec};
+use crate::scenario::scene::{self, PegProfile};
+use crate::scenario::{HoleSpec, PegSpec, PhysicsSpec};
 
 /// The peg's collider, placed by `t_owner_tool` (Σ_T in the frame of the body that carries it).
 pub fn peg_collider(

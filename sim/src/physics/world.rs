@@ -12,10 +12,11 @@ use super::groups::Role;
 use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
 use super::units::{Units, mat3, rotation_matrix};
+use cdsim_controller::interface::JointCommand;
 use crate::error::{Error, Result};
-use crate::plant::ContactReading;
-use crate::scenario::Scenario;
-use crate::spec::PhysicsSpec;
+use crate::run::plant::ContactReading;
+use crate::scenario::loaded::Scenario;
+use crate::scenario::PhysicsSpec;
 
 /// The rapier world of the cell and where everything is in it.
 pub struct CellWorld {
@@ -59,7 +60,7 @@ impl CellWorld {
     /// Builds the world of `scenario`: both arms of `cell` at `q0`, the block on arm A's flange,
     /// the peg on arm B's.
     pub fn new(scenario: &Scenario, cell: &DualArmCell, q0: &CellVector) -> Result<Self> {
-        let s = &scenario.spec;
+        let s = &scenario.spec();
         let (spec, peg, hole) = (&s.physics, &s.peg, &s.hole);
         let urdf_path = scenario.urdf_path();
         let units = Units {
@@ -99,7 +100,7 @@ impl CellWorld {
         }
         let block = hole_colliders(
             &units,
-            &(cell.t_flange_obj * scenario.t_obj_hole()),
+            &(cell.t_flange_obj * scenario.hole().t_obj_hole),
             peg,
             hole,
             s.object.hole_axis.index(),
@@ -277,8 +278,18 @@ impl CellWorld {
         qdot: &CellVector,
         k: &CellVector,
     ) {
+        let mut cmd = JointCommand::hold(*q_rest, *k);
+        cmd.qdot_cmd = *qdot;
+        self.set_command(&cmd);
+    }
+
+    /// A joint-impedance command: τ = k(q_cmd − q) + d(q̇_cmd − q̇) + τ_ff, d = 2ζ√(k m_ii(q))
+    /// with the command's ζ or `physics.damping_ratio`. rapier's implicit spring realises it
+    /// exactly by its rest angle: q_cmd + (d/k)·q̇_cmd + τ_ff/k (a spring's force at that rest is
+    /// the one above). A joint with k = 0 is free (its τ_ff was refused by the plant).
+    pub fn set_command(&mut self, cmd: &JointCommand) {
         let m = self.joint_inertia_diagonal();
-        let zeta = self.spec.damping_ratio;
+        let (k, q_rest, qdot, tau) = (&cmd.k_joint, &cmd.q_cmd, &cmd.qdot_cmd, &cmd.tau_ff);
         for arm in 0..2 {
             let handles = self.arms[arm].clone();
             let mb = self
@@ -288,8 +299,13 @@ impl CellWorld {
                 .expect("arm multibody");
             for i in 0..ARM_DOF {
                 let j = arm * ARM_DOF + i;
+                let zeta = cmd.damping_ratio.map_or(self.spec.damping_ratio, |z| z[j]);
                 let d = 2.0 * zeta * (k[j] * m[j]).sqrt();
-                let rest = q_rest[j] + d / k[j] * qdot[j];
+                let rest = if k[j] > 0.0 {
+                    q_rest[j] + d / k[j] * qdot[j] + tau[j] / k[j]
+                } else {
+                    q_rest[j]
+                };
                 mb.link_mut(handles.links[i])
                     .expect("link")
                     .joint

@@ -17,29 +17,34 @@
 //! - `ellipses/{xy,xz,yz}/{desired,realised}`: the paper's projected ellipses (2D, Σ_obj plane
 //!   axes, same scale); `ellipses/<plane>/<which>/{alpha_max,alpha_min,phi}`: their scalars
 //! - `metrics/…` (e_K, k_cms1, k_cms2, depth, relative errors, object drift, joint angles and
-//!   stiffnesses), `forces/…` (F/T components, total normal, lateral and axial force)
+//!   stiffnesses), `forces/…` (this tick's F/T components, total normal, lateral and axial force)
+//! - `forces/filtered/{total_n,lateral_n,axial_n,ft_force_n,ft_torque_nm}`: the
+//!   [`crate::metrics::insertion::PEAK_FILTER_S`] moving average the summary's peaks are taken
+//!   from, each row the largest value since the previous row, so the largest value of the
+//!   recording is the summary's peak
 //! - `events`: text log (first contact, insertion complete, joint limit, warnings, errors)
 
 pub mod blueprint;
 pub mod columns;
-pub mod draw;
-pub mod scene;
+pub mod to_rerun;
+pub mod static_shapes;
 
 use std::path::{Path, PathBuf};
 
-use cdsim_controller::controller::ControlOutput;
 use cdsim_controller::stiffness::ellipse::{Plane, plane_ellipse};
 use cdsim_controller::{ARM_DOF, DualArmCell, Matrix6, dual_arm};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
 use crate::error::{Error, Result};
-use crate::observer::{Observer, Tick};
-use crate::plant::Sample;
-use crate::scenario::Scenario;
-use crate::summary::{FinalState, Summary};
+use crate::metrics::insertion::{FilteredForces, ForceFilter};
+use crate::scenario::scene::Hole;
+use crate::run::observer::{Observer, Tick, TickOutput};
+use crate::run::plant::Sample;
+use crate::scenario::loaded::Scenario;
+use crate::run::summary::Summary;
 use columns::{Columns, Now};
-use draw::{DARK, RED, ellipsoid_axes, quat, v3};
+use to_rerun::{DARK, RED, ellipsoid_axes, quat, v3};
 
 /// Logging rates and drawing scales.
 #[derive(Clone, Copy, Debug)]
@@ -88,7 +93,11 @@ pub struct Recorder {
     /// Ticks between flushes to the file.
     flush_every: u64,
     k_des: Matrix6,
-    hole_axis: Vector3<f64>,
+    /// The physical hole (the force split).
+    hole: Hole,
+    /// The summary's force filter, and the largest filtered values since the last logged row.
+    filter: ForceFilter,
+    filtered_max: Option<FilteredForces>,
     scalars: Columns<f64>,
     poses: Columns<PoseRow>,
     ellipsoids: Columns<EllipsoidRow>,
@@ -121,7 +130,7 @@ impl Recorder {
             .with_blueprint(blueprint::blueprint())
             .save(path)
             .map_err(|e| Error::record(path, e))?;
-        scene::log_static(&rec, path, scenario)?;
+        static_shapes::log_static(&rec, path, scenario)?;
         Ok(Self {
             rec,
             path: path.to_owned(),
@@ -130,7 +139,9 @@ impl Recorder {
             every: (control_rate_hz / opts.rate_hz).round().max(1.0) as u64,
             flush_every: (control_rate_hz * FLUSH_EVERY_S).round().max(1.0) as u64,
             k_des,
-            hole_axis: scenario.t_obj_hole().rotation * scenario.hole_axis(),
+            hole: scenario.hole(),
+            filter: ForceFilter::new(scenario.hole(), 1.0 / control_rate_hz),
+            filtered_max: None,
             scalars: Columns::default(),
             poses: Columns::default(),
             ellipsoids: Columns::default(),
@@ -161,7 +172,7 @@ impl Recorder {
         (pose, pose || self.opts.forces_every_step)
     }
 
-    fn poses(&mut self, now: Now, out: &ControlOutput, sample: &Sample) -> Result<()> {
+    fn poses(&mut self, now: Now, out: &TickOutput, sample: &Sample) -> Result<()> {
         let (qa, qb) = dual_arm::split(&sample.q);
         for (arm, chain, base, q) in [
             (0, &self.cell.arm_a, &self.cell.t_world_base_a, qa),
@@ -169,7 +180,7 @@ impl Recorder {
         ] {
             for (name, t) in chain.link_poses(&q) {
                 let pose = base * t;
-                let path = format!("world/{}/{name}", scene::ARM[arm]);
+                let path = format!("world/{}/{name}", static_shapes::ARM[arm]);
                 self.poses.push(
                     &path,
                     now,
@@ -225,7 +236,7 @@ impl Recorder {
             self.scalars.push(path, now, [v]);
         }
         // One series per arm with 7 values: joints 1–7.
-        let (q, k) = (out.q_cmd.as_slice(), out.k_joint.as_slice());
+        let (q, k) = (out.command.q_cmd.as_slice(), out.command.k_joint.as_slice());
         self.scalars
             .push("metrics/q/arm_a", now, q[..ARM_DOF].iter().copied());
         self.scalars
@@ -302,8 +313,7 @@ impl Recorder {
             .push("forces/ft/force", now, wr.force.iter().copied());
         self.scalars
             .push("forces/ft/torque", now, wr.torque.iter().copied());
-        let axis = sample.t_world_obj.rotation * self.hole_axis;
-        let axial = wr.force_world.dot(&axis);
+        let split = self.hole.split(&wr.force_world, &sample.t_world_obj);
         let normal: f64 = c
             .points
             .iter()
@@ -311,10 +321,21 @@ impl Recorder {
             .sum();
         for (path, v) in [
             ("forces/total_normal_n", normal),
-            ("forces/axial_n", axial),
-            ("forces/lateral_n", (wr.force_world - axis * axial).norm()),
+            ("forces/axial_n", split.axial),
+            ("forces/lateral_n", split.lateral),
         ] {
             self.scalars.push(path, now, [v]);
+        }
+        if let Some(f) = self.filtered_max.take() {
+            for (path, v) in [
+                ("forces/filtered/total_n", f.total_n),
+                ("forces/filtered/lateral_n", f.lateral_n),
+                ("forces/filtered/axial_n", f.axial_n),
+                ("forces/filtered/ft_force_n", f.ft_force_n),
+                ("forces/filtered/ft_torque_nm", f.ft_torque_nm),
+            ] {
+                self.scalars.push(path, now, [v]);
+            }
         }
     }
 
@@ -353,10 +374,15 @@ impl Recorder {
     /// Logs the run's end — the final stiffness state (the summary's `e_K_final` and `K_c_final`),
     /// its warnings and its error — at the summary's last time, then flushes and closes the file
     /// (the footer is written when the stream is dropped).
-    pub fn finish(mut self, summary: &Summary, last: &FinalState) -> Result<()> {
+    pub fn finish(mut self, summary: &Summary) -> Result<()> {
         let now = (summary.steps as i64, summary.duration_s);
-        self.scalars.push("metrics/e_K", now, [last.e_k]);
-        let kt: Matrix3<f64> = last.k_c.fixed_view::<3, 3>(0, 0).into_owned();
+        self.scalars.push("metrics/e_K", now, [summary.e_k_final]);
+        let q = dual_arm::join(
+            &cdsim_controller::ArmVector::from_iterator(summary.q_a_final.iter().copied()),
+            &cdsim_controller::ArmVector::from_iterator(summary.q_b_final.iter().copied()),
+        );
+        let last = self.cell.state(&q);
+        let kt = Matrix3::from_fn(|i, j| summary.k_c_final[i][j]);
         let (half, r) = ellipsoid_axes(&kt, self.opts.ellipsoid_scale);
         self.rec.set_time_sequence("step", now.0);
         self.rec.set_duration_secs("sim_time", now.1);
@@ -403,7 +429,7 @@ impl Recorder {
 }
 
 impl Observer for Recorder {
-    fn observe(&mut self, tick: &Tick<'_>, out: &ControlOutput, sample: &Sample) -> Result<()> {
+    fn observe(&mut self, tick: &Tick<'_>, out: &TickOutput, sample: &Sample) -> Result<()> {
         let now: Now = ((tick.step + 1) as i64, tick.t);
         for e in tick.events {
             self.event(now, e.level(), &e.text())?;
@@ -415,6 +441,15 @@ impl Observer for Recorder {
                 "WARN",
                 "a joint limit shaped the null-space motion (limit avoidance active)",
             )?;
+        }
+        if let Some(c) = &sample.contact {
+            let f = self.filter.push(c, &sample.t_world_obj);
+            let m = self.filtered_max.get_or_insert(f);
+            m.total_n = m.total_n.max(f.total_n);
+            m.lateral_n = m.lateral_n.max(f.lateral_n);
+            m.axial_n = m.axial_n.max(f.axial_n);
+            m.ft_force_n = m.ft_force_n.max(f.ft_force_n);
+            m.ft_torque_nm = m.ft_torque_nm.max(f.ft_torque_nm);
         }
         let (pose_tick, force_tick) = self.wants(tick.step);
         if pose_tick {

@@ -1,0 +1,307 @@
+//! The closed loop, once for every plant and every controller: each tick the controller reads
+//! the last sample as a robot's measurement, its command is checked and goes to the plant, the
+//! plant advances, the events are detected, and every observer sees `(tick, output, sample)`.
+//!
+//! ```text
+//! scenario ─► Run::new ─► each tick: measurement → controller → command → plant.advance → events → observers
+//!                                                                                      └► Summary::build
+//! ```
+//!
+//! Most callers want [`crate::run::RunJob`], which builds the plant, the controller and the
+//! recorder and applies the cost limit; [`Run::execute`] is the loop underneath.
+
+use std::time::Instant;
+
+use cdsim_controller::controller::{CdsController, Diagnostics, Mode};
+use cdsim_controller::interface::{Controller, JointCommand};
+use cdsim_controller::stiffness::symvec::sym_vec;
+use cdsim_controller::stiffness::{cartesian_stiffness, stiffness_error};
+use cdsim_controller::task_priority::relative_pose_error;
+use cdsim_controller::{ARM_DOF, CellVector, DualArmCell, Matrix6};
+
+use crate::error::{Error, Result};
+use crate::metrics::control::ControlMetrics;
+use crate::metrics::insertion::InsertionMetrics;
+use crate::metrics::naturalness::Naturalness;
+use crate::run::events::InsertionEvents;
+use crate::run::observer::{Observer, Tick, TickOutput};
+use crate::run::plant::{Plant, Sample};
+use crate::run::summary::{FinalState, RunInfo, Stop, Summary};
+use crate::scenario::loaded::Scenario;
+use crate::scenario::trajectory::InsertionTrajectory;
+
+/// A run's fixed inputs: the scenario's cell, start, task references and timing.
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub scenario: Scenario,
+    /// The kinematic cell of the scenario.
+    pub cell: DualArmCell,
+    /// The start configuration `[q_A; q_B]` (after the misalignment).
+    pub q0: CellVector,
+    /// The joint stiffness at the start, as the paper's controller starts in `mode`.
+    pub k_joint0: CellVector,
+    /// The common mode stiffnesses fitted to the start.
+    pub k_cms0: [f64; 2],
+    /// The tool's relative trajectory in Σ_obj (the nominal hole).
+    pub trajectory: InsertionTrajectory,
+    /// Where the object origin is held (world, m).
+    pub object_position: nalgebra::Vector3<f64>,
+    pub k_desired: Matrix6,
+    /// The paper's controller's mode the summary reports; `None` for another controller.
+    pub mode: Option<Mode>,
+    /// Number of control ticks (default: `task.duration` at the control rate).
+    pub steps: u64,
+    /// The largest force the arms' springs can plausibly press with (N), see [`Run::force_bound`].
+    pub force_bound_n: f64,
+    /// Each joint's effort limit from the URDF (N·m): the bound of a command's feed-forward
+    /// torque.
+    pub effort_limits: CellVector,
+}
+
+impl Run {
+    /// Prepares a run of `scenario`; `mode` overrides the scenario's mode of the paper's
+    /// controller (and sets the start stiffness every controller starts from).
+    pub fn new(scenario: &Scenario, mode: Option<Mode>) -> Result<Self> {
+        let cell = scenario.cell();
+        let mut config = scenario.spec().controller;
+        if let Some(mode) = mode {
+            config.mode = mode;
+        }
+        let k_desired = scenario.k_desired()?;
+        let q0 = scenario.start_configuration(&cell)?;
+        let state = cell.state(&q0);
+        let trajectory = scenario.trajectory(&state.t_obj_tool);
+        let object_position = state.t_world_obj.translation.vector;
+        // The paper's controller at the start: the start stiffness and the force bound.
+        let cds = CdsController::new(cell.clone(), config, &q0, &scenario.joint_stiffness())
+            .map_err(|cause| Error::Controller {
+                what: format!("{}: start configuration", scenario.path.display()),
+                cause,
+            })?;
+        let steps = (scenario.spec().task.duration / config.dt()).round() as u64;
+        let force_bound_n = force_bound(&cds, trajectory.travel);
+        let (a, b) = (cell.arm_a.effort_limits(), cell.arm_b.effort_limits());
+        let effort_limits = CellVector::from_fn(|j, _| if j < ARM_DOF { a[j] } else { b[j - ARM_DOF] });
+        Ok(Self {
+            scenario: scenario.clone(),
+            k_joint0: cds.k_joint(),
+            k_cms0: cds.k_cms(),
+            cell,
+            q0,
+            trajectory,
+            object_position,
+            k_desired,
+            mode: Some(config.mode),
+            steps,
+            force_bound_n,
+            effort_limits,
+        })
+    }
+
+    /// The control period (s): the scenario's `controller.rate_hz`, for every controller.
+    pub fn dt(&self) -> f64 {
+        self.scenario.spec().controller.dt()
+    }
+
+    /// Runs the loop on `plant` with `controller`, every tick shown to `observers` in order.
+    /// Stops early on a controller, command, plant or observer error, which the summary then
+    /// reports ([`Summary::stop`], [`Summary::error`]).
+    pub fn execute(
+        &mut self,
+        plant: &mut dyn Plant,
+        controller: &mut dyn Controller,
+        observers: &mut [&mut dyn Observer],
+    ) -> Summary {
+        let dt = self.dt();
+        let rate_hz = self.scenario.spec().controller.rate_hz;
+        let task = &self.scenario.spec().task;
+        let start = plant.sample();
+        let mut control =
+            ControlMetrics::new(rate_hz, task.sample_rate_hz, task.hold, start.q, self.k_cms0);
+        let mut naturalness = Naturalness::new(&self.scenario, start.q);
+        let mut insertion = start
+            .contact
+            .is_some()
+            .then(|| InsertionMetrics::new(start, self.scenario.hole(), dt));
+        let mut detector = InsertionEvents::new(&self.scenario, &self.trajectory, dt);
+        let mut events = Vec::new();
+        let mut measured = start.clone();
+        let plant_kind = plant.kind();
+        let started = Instant::now();
+        let mut stop = Stop::Completed;
+        let mut error = None;
+        let mut last: Option<TickOutput> = None;
+        let mut asked_ignored = false;
+        'ticks: for step in 0..self.steps {
+            let t_control = step as f64 * dt;
+            let command = match controller
+                .tick(&measured.measurement(t_control))
+                .map_err(|e| e.to_string())
+                .and_then(|c| c.check(&self.effort_limits).map(|()| c).map_err(|e| e.to_string()))
+            {
+                Ok(command) => command,
+                Err(e) => {
+                    error = Some(format!("controller at t = {t_control:.4} s: {e}"));
+                    stop = Stop::Failed {
+                        t: t_control,
+                        cause: e,
+                    };
+                    break;
+                }
+            };
+            let out = TickOutput {
+                command,
+                k_cms: controller.k_cms().unwrap_or([f64::NAN; 2]),
+                diagnostics: match controller.diagnostics() {
+                    Some(d) => *d,
+                    None => self.assess(&command, &measured, t_control),
+                },
+                reported: controller.diagnostics().is_some(),
+            };
+            let sample = match plant.advance(&out.command, dt) {
+                Ok(sample) => sample,
+                Err(e) => {
+                    let name = plant_kind.name();
+                    error = Some(format!("{name} plant at t = {t_control:.4} s: {e}"));
+                    stop = match e {
+                        Error::Diverged(cause) => Stop::Diverged {
+                            t: t_control,
+                            cause,
+                        },
+                        e => Stop::Failed {
+                            t: t_control,
+                            cause: e.to_string(),
+                        },
+                    };
+                    break;
+                }
+            };
+            asked_ignored |= out.command.damping_ratio.is_some() || out.command.tau_ff != CellVector::zeros();
+            last = Some(out);
+            let t = t_control + dt;
+            let tip = detector.tip(sample);
+            events.clear();
+            detector.detect(t_control, t, sample, &tip, &mut events);
+            let tick = Tick {
+                step,
+                t_control,
+                t,
+                tip,
+                events: &events,
+            };
+            let builtin: [Option<&mut dyn Observer>; 3] = [
+                Some(&mut control),
+                Some(&mut naturalness),
+                insertion.as_mut().map(|m| m as &mut dyn Observer),
+            ];
+            for o in builtin
+                .into_iter()
+                .flatten()
+                .chain(observers.iter_mut().map(|o| &mut **o))
+            {
+                if let Err(e) = o.observe(&tick, &out, sample) {
+                    error = Some(format!("at t = {t:.4} s: {e}"));
+                    stop = match e {
+                        Error::Interrupted { signal } => Stop::Interrupted { t, signal },
+                        e => Stop::Failed {
+                            t,
+                            cause: e.to_string(),
+                        },
+                    };
+                    break 'ticks;
+                }
+            }
+            measured.clone_from(sample);
+        }
+        let wall = started.elapsed().as_secs_f64();
+        let info = RunInfo {
+            scenario: self.scenario.spec().name.clone(),
+            description: self.scenario.spec().description.clone(),
+            controller: controller.name().to_owned(),
+            mode: self.mode,
+            plant: plant_kind,
+            rate_hz,
+            k_des: self.k_desired,
+            force_bound_n: self.force_bound_n,
+        };
+        let mut summary = Summary::build(
+            &info,
+            &control,
+            naturalness.summary(),
+            insertion.map(|m| m.summary),
+            &self.final_state(last.as_ref()),
+            stop,
+            error,
+            wall,
+        );
+        if let Some(what) = plant.ignores().filter(|_| asked_ignored) {
+            summary
+                .warnings
+                .push(format!("the {} plant ignores {what}", plant_kind.name()));
+        }
+        summary
+    }
+
+    /// The loop's own evaluation of a command, for a controller that reports no diagnostics:
+    /// Eq. 3 with the commanded K_J at the measured joints (K_c, e_K against K_des), and the task
+    /// errors of the measured poses — the object against where it started, the tool against the
+    /// task's trajectory at `t`. What only the controller knows (task rank and conditions, limit
+    /// activity) reads as nominal: rank 9, conditions NaN, no limit.
+    pub fn assess(&self, command: &JointCommand, measured: &Sample, t: f64) -> Diagnostics {
+        let state = self.cell.state(&measured.q);
+        let k_c = cartesian_stiffness(&state.j_rel, &command.k_joint, None)
+            .unwrap_or(Matrix6::zeros());
+        let target = self.trajectory.sample(t);
+        let obj = &measured.t_world_obj;
+        let relative = relative_pose_error(&target.pose, &(obj.inverse() * measured.t_world_tool));
+        Diagnostics {
+            k_c,
+            e_k: stiffness_error(&k_c, &self.k_desired),
+            e_s: sym_vec(&(self.k_desired - k_c)),
+            task_rank: 9,
+            task_condition: f64::NAN,
+            stiffness_condition: f64::NAN,
+            object_error: self.object_position - obj.translation.vector,
+            relative_error: relative,
+            measured_relative_error: relative,
+            null_scale: 1.0,
+            task_scale: 1.0,
+            limit_active: false,
+            cms_saturated: false,
+        }
+    }
+
+    /// The stiffness state the summary reports at the end: the last command (its rest angles
+    /// and K_J; the start when no tick ran), K_c of Eq. 3 there and its e_K.
+    pub fn final_state(&self, last: Option<&TickOutput>) -> FinalState {
+        let (q, k_joint, k_cms) = match last {
+            Some(o) => (o.command.q_cmd, o.command.k_joint, o.k_cms),
+            None => (self.q0, self.k_joint0, self.k_cms0),
+        };
+        let state = self.cell.state(&q);
+        let k_c = cartesian_stiffness(&state.j_rel, &k_joint, None).unwrap_or(Matrix6::zeros());
+        FinalState {
+            q,
+            k_joint,
+            k_cms,
+            k_c,
+            e_k: stiffness_error(&k_c, &self.k_desired),
+            t_world_obj: state.t_world_obj,
+            t_world_tool: state.t_world_tool,
+        }
+    }
+}
+
+/// The largest force the springs can plausibly press the peg with (N): the stiffest
+/// translational direction K_c can reach (k_cms at its upper bound, the start posture) over the
+/// whole stroke `travel` plus 10 mm, and 50 N for the dynamics. A loose bound: it flags the kN–MN
+/// artefacts of a broken simulation, not a hard contact.
+pub fn force_bound(c: &CdsController, travel: f64) -> f64 {
+    let k_max = c.cms_profile().joint_stiffness(&[c.cms_profile().k_max; 2]);
+    let k_joint = k_max.zip_map(&c.k_joint(), f64::max);
+    let state = c.cell().state(c.q_ref());
+    let stiffest = cartesian_stiffness(&state.j_rel, &k_joint, None)
+        .map(|k| k.fixed_view::<3, 3>(0, 0).symmetric_eigenvalues().max())
+        .unwrap_or(f64::INFINITY);
+    stiffest * (travel.abs() + 0.01) + 50.0
+}

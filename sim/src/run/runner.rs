@@ -1,0 +1,307 @@
+//! The one way to run a scenario: [`RunJob`] builds the plant, the controller (the paper's unless
+//! another is given), the recorder, the progress bar and the signal watch, applies the cost
+//! limit once, runs the loop and writes the summary. `cdsim run`, the baseline commands,
+//! `compare`, sweep cases, `converge` and `probe-stiffness` all go through it.
+//!
+//! ```no_run
+//! use cdsim::run::{PlantKind, RunJob};
+//! let scenario = cdsim::Scenario::load("assets/scenarios/hole_z.toml")?;
+//! let summary = RunJob::new(PlantKind::Physics)
+//!     .recording("out/hole_z.rrd")
+//!     .execute(&scenario)?;
+//! assert!(summary.stop.completed());
+//! # Ok::<(), cdsim::Error>(())
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use cdsim_controller::controller::Mode;
+use cdsim_controller::interface::Controller;
+
+use crate::error::{Error, Result};
+use crate::physics::PhysicsPlant;
+use crate::record::{Recorder, RecorderOptions};
+use crate::run::closed_loop::Run;
+use crate::run::cost::{DEFAULT_MAX_MINUTES, RunCost};
+use crate::run::interrupt::Interrupt;
+use crate::run::kinematic::KinematicPlant;
+use crate::run::observer::Observer;
+use crate::run::paper::PaperController;
+pub use crate::run::plant::PlantKind;
+use crate::run::plant::Plant;
+use crate::run::progress::Progress;
+use crate::run::summary::Summary;
+use crate::scenario::loaded::Scenario;
+
+/// A run to make: the plant, the controller, what to write and watch. Build it with the
+/// methods below (or a struct literal with `..Default::default()`), then [`RunJob::execute`].
+pub struct RunJob<'a> {
+    pub plant: PlantKind,
+    /// The paper's controller's mode (default: the scenario's); every controller starts from the
+    /// start stiffness of this mode.
+    pub mode: Option<Mode>,
+    /// Another controller than the paper's.
+    pub controller: Option<Box<dyn Controller + 'a>>,
+    /// Run this many control ticks instead of `task.duration`'s.
+    pub steps: Option<u64>,
+    /// Where the summary JSON goes.
+    pub summary: Option<PathBuf>,
+    /// Where the recording goes (`None`: no recording).
+    pub recording: Option<PathBuf>,
+    pub recorder: RecorderOptions,
+    /// Show a progress bar.
+    pub progress: bool,
+    /// Stop at the next tick on SIGINT/SIGTERM: the handlers are installed for the process, or
+    /// this watch (a sweep's, shared by its cases) is used.
+    pub interrupt: Option<Interrupt>,
+    /// Install the signal handlers (when `interrupt` is not given).
+    pub interruptible: bool,
+    /// Refuse a run estimated above this many minutes of compute ([`crate::run::cost`]).
+    pub max_minutes: f64,
+    /// More observers, after the metrics, in order.
+    pub observers: Vec<&'a mut dyn Observer>,
+}
+
+impl Default for RunJob<'_> {
+    fn default() -> Self {
+        Self {
+            plant: PlantKind::Physics,
+            mode: None,
+            controller: None,
+            steps: None,
+            summary: None,
+            recording: None,
+            recorder: RecorderOptions::default(),
+            progress: false,
+            interrupt: None,
+            interruptible: false,
+            max_minutes: DEFAULT_MAX_MINUTES,
+            observers: Vec::new(),
+        }
+    }
+}
+
+impl<'a> RunJob<'a> {
+    /// A run on `plant` of the paper's controller in the scenario's mode, nothing written.
+    pub fn new(plant: PlantKind) -> Self {
+        Self {
+            plant,
+            ..Default::default()
+        }
+    }
+
+    /// The paper's controller in `mode`.
+    pub fn mode(mut self, mode: Mode) -> Self {
+        self.mode = Some(mode);
+        self
+    }
+
+    /// `controller` instead of the paper's.
+    pub fn controller(mut self, controller: impl Controller + 'a) -> Self {
+        self.controller = Some(Box::new(controller));
+        self
+    }
+
+    /// Runs `steps` control ticks.
+    pub fn steps(mut self, steps: u64) -> Self {
+        self.steps = Some(steps);
+        self
+    }
+
+    /// Writes the summary to `path`.
+    pub fn summary(mut self, path: impl Into<PathBuf>) -> Self {
+        self.summary = Some(path.into());
+        self
+    }
+
+    /// Records to `path`.
+    pub fn recording(mut self, path: impl Into<PathBuf>) -> Self {
+        self.recording = Some(path.into());
+        self
+    }
+
+    /// The recorder's options.
+    pub fn recorder(mut self, opts: RecorderOptions) -> Self {
+        self.recorder = opts;
+        self
+    }
+
+    /// Shows a progress bar.
+    pub fn progress(mut self, on: bool) -> Self {
+        self.progress = on;
+        self
+    }
+
+    /// Stops at the next tick on SIGINT/SIGTERM (installs the handlers).
+    pub fn interruptible(mut self, on: bool) -> Self {
+        self.interruptible = on;
+        self
+    }
+
+    /// Stops at the next tick once `watch` saw a signal.
+    pub fn interrupt(mut self, watch: Interrupt) -> Self {
+        self.interrupt = Some(watch);
+        self
+    }
+
+    /// The cost limit (minutes; `f64::INFINITY`: none).
+    pub fn max_minutes(mut self, minutes: f64) -> Self {
+        self.max_minutes = minutes;
+        self
+    }
+
+    /// One more observer.
+    pub fn observer(mut self, o: &'a mut dyn Observer) -> Self {
+        self.observers.push(o);
+        self
+    }
+
+    /// The default recording path: next to the summary, else `out/<name>.rrd`.
+    pub fn default_recording(summary: Option<&PathBuf>, scenario: &Scenario) -> PathBuf {
+        match summary {
+            Some(s) => s.with_extension("rrd"),
+            None => PathBuf::from("out").join(format!("{}.rrd", scenario.spec().name)),
+        }
+    }
+
+    /// Refuses, before anything runs, output paths that collide with each other or with an
+    /// input (the scenario, its URDF), and a summary path that cannot be written.
+    pub fn check_outputs(&self, scenario: &Scenario) -> Result<()> {
+        let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => std::path::absolute(a).ok() == std::path::absolute(b).ok(),
+        };
+        let inputs = [scenario.path.clone(), scenario.urdf_path()];
+        let outputs: Vec<(&str, &PathBuf)> =
+            [("--summary", &self.summary), ("--out", &self.recording)]
+                .into_iter()
+                .filter_map(|(flag, p)| p.as_ref().map(|p| (flag, p)))
+                .collect();
+        let refuse = |message: String| Error::Request {
+            path: scenario.path.clone(),
+            message,
+        };
+        for (flag, out) in &outputs {
+            if let Some(input) = inputs.iter().find(|i| same(out, i)) {
+                return Err(refuse(format!(
+                    "{flag} {} would overwrite the input {}",
+                    out.display(),
+                    input.display()
+                )));
+            }
+        }
+        if let [(f1, a), (f2, b)] = outputs[..]
+            && same(a, b)
+        {
+            return Err(refuse(format!(
+                "{f1} and {f2} are the same file ({})",
+                a.display()
+            )));
+        }
+        if let Some(p) = &self.summary {
+            let io = |cause| Error::Io {
+                path: p.clone(),
+                what: "cannot write the summary",
+                cause,
+            };
+            if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(io)?;
+            }
+            let existed = p.exists();
+            std::fs::OpenOptions::new()
+                .append(true)
+                .create(true)
+                .open(p)
+                .map_err(io)?;
+            if !existed {
+                std::fs::remove_file(p).map_err(io)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs `scenario`. The outputs and the cost are checked and the recording is created before
+    /// the run; the summary is written and the recording closed whether or not the run stopped
+    /// early. An error here is one that prevented a summary; a run that stopped early says so in
+    /// [`Summary::stop`].
+    pub fn execute(self, scenario: &Scenario) -> Result<Summary> {
+        self.check_outputs(scenario)?;
+        let mut run = Run::new(scenario, self.mode)?;
+        if let Some(steps) = self.steps {
+            run.steps = steps;
+        }
+        RunCost::of(scenario, self.plant)
+            .for_steps(run.steps)
+            .check(scenario, self.max_minutes)?;
+        let mut controller: Box<dyn Controller + 'a> = match self.controller {
+            Some(c) => {
+                run.mode = None;
+                c
+            }
+            None => Box::new(PaperController::new(scenario, self.mode)?),
+        };
+        let mut recorder = match &self.recording {
+            None => None,
+            Some(p) => Some(Recorder::create(
+                p,
+                scenario,
+                scenario.spec().controller.rate_hz,
+                run.k_desired,
+                self.recorder,
+            )?),
+        };
+        let mut plant = build_plant(self.plant, &run)?;
+        let mut progress = self.progress.then(|| Progress::new(run.steps));
+        let mut interrupt = match self.interrupt {
+            Some(i) => Some(i),
+            None if self.interruptible => Some(Interrupt::install()?),
+            None => None,
+        };
+        let mut observers: Vec<&mut dyn Observer> = Vec::new();
+        if let Some(i) = interrupt.as_mut() {
+            observers.push(i);
+        }
+        if let Some(p) = progress.as_mut() {
+            observers.push(p);
+        }
+        if let Some(r) = recorder.as_mut() {
+            observers.push(r);
+        }
+        let mut extra = self.observers;
+        for o in extra.iter_mut() {
+            observers.push(&mut **o);
+        }
+        let summary = run.execute(plant.as_mut(), controller.as_mut(), &mut observers);
+        drop(observers);
+        if let Some(p) = &progress {
+            p.finish();
+        }
+        let closed = recorder.map(|r| r.finish(&summary));
+        if let Some(p) = &self.summary {
+            summary.write(p)?;
+        }
+        closed.transpose()?;
+        Ok(summary)
+    }
+}
+
+/// The plant of `kind` at the run's start configuration.
+pub fn build_plant(kind: PlantKind, run: &Run) -> Result<Box<dyn Plant>> {
+    Ok(match kind {
+        PlantKind::Kinematic => Box::new(KinematicPlant::new(run.cell.clone(), run.q0)),
+        PlantKind::Physics => Box::new(PhysicsPlant::new(&run.scenario, &run.cell, &run.q0)?),
+    })
+}
+
+/// Runs `job` on `scenario` and refuses a run that did not complete (for studies whose numbers
+/// mean nothing for a partial run: baselines, converge, probes), naming what stopped it.
+pub fn completed(job: RunJob<'_>, scenario: &Scenario, what: &str) -> Result<Summary> {
+    let s = job.execute(scenario)?;
+    match &s.error {
+        Some(e) => Err(Error::Request {
+            path: scenario.path.clone(),
+            message: format!("the {what} run stopped early: {e}"),
+        }),
+        None => Ok(s),
+    }
+}

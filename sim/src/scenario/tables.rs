@@ -1,0 +1,344 @@
+//! The tables of a scenario file (TOML), as serde types and nothing else: what each field means,
+//! its unit and its default. Every check of their values is in [`check`], called once by
+//! [`crate::scenario::loaded::Scenario::load`], so every command rejects the same files with the same
+//! message. Every table rejects unknown fields: a typo is an error naming the file and the field.
+//!
+//! ```toml
+//! name = "hole_z"
+//!
+//! [cell]
+//! urdf = "../urdf/kuka_lwr4.urdf"
+//!
+//! [arm_a]                      # holds the object
+//! base = { xyz = [0.0, 0.0, 0.0], rpy = [0.0, 0.0, 0.0] }
+//! q_init = [0.0, -0.6, 0.0, 1.2, 0.0, -0.5, 0.0]            # rad
+//! joint_stiffness = [600, 540, 450, 360, 240, 180, 120]      # N·m/rad
+//!
+//! [arm_b]                      # holds the tool
+//! base = { xyz = [1.1, 0.0, 0.0], rpy = [0.0, 0.0, 3.141592653589793] }
+//! q_init = [0.0, -0.6, 0.0, 1.2, 0.0, -0.5, 0.0]
+//! joint_stiffness = [600, 540, 450, 360, 240, 180, 120]
+//!
+//! [object]                     # Σ_obj on arm A's flange: the hole mouth
+//! flange_to_object = { xyz = [0.0, 0.0, 0.06], rpy = [0.0, 0.0, 0.0] }
+//! hole_axis = "z"
+//!
+//! [tool]                       # Σ_T on arm B's flange: the peg tip
+//! flange_to_tool = { xyz = [0.0, 0.0, 0.096], rpy = [0.0, 0.0, 0.0] }
+//!
+//! [stiffness]                  # K_cd of the tool relative to the object, in Σ_obj
+//! translational = [300.0, 300.0, 1000.0]                     # N/m
+//! rotational = [30.0, 30.0, 30.0]                            # N·m/rad
+//! ```
+//!
+//! `[controller]` is the controller crate's own
+//! [`ControllerConfig`](cdsim_controller::controller::ControllerConfig).
+
+
+/// Share of the hole depth the tip must reach for the insertion to count as complete (see
+/// [`crate::events`]); a `task.depth` short of it is refused.
+pub const COMPLETE_DEPTH_SHARE: f64 = 0.95;
+
+use std::path::PathBuf;
+
+use cdsim_controller::controller::ControllerConfig;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use serde::{Deserialize, Serialize};
+
+/// A pose given as translation (m) and roll-pitch-yaw (rad, URDF convention R = Rz·Ry·Rx).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Translation, m.
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw about the fixed x, y, z axes, rad.
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+impl PoseSpec {
+    /// The isometry this pose describes.
+    pub fn isometry(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]),
+            UnitQuaternion::from_euler_angles(self.rpy[0], self.rpy[1], self.rpy[2]),
+        )
+    }
+}
+
+/// Which axis of Σ_obj the hole runs along. The hole opens towards +axis; the peg enters moving
+/// along −axis.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum HoleAxis {
+    X,
+    Y,
+    Z,
+}
+
+impl HoleAxis {
+    /// Index 0, 1 or 2 of the axis.
+    pub fn index(self) -> usize {
+        match self {
+            HoleAxis::X => 0,
+            HoleAxis::Y => 1,
+            HoleAxis::Z => 2,
+        }
+    }
+}
+
+/// `[cell]`: the robot description shared by both arms.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellSpec {
+    /// URDF of one arm, relative to the scenario file.
+    pub urdf: PathBuf,
+    /// Base link of the chain.
+    #[serde(default = "default_base_link")]
+    pub base_link: String,
+    /// Flange (tip) link of the chain.
+    #[serde(default = "default_flange_link")]
+    pub flange_link: String,
+}
+
+fn default_base_link() -> String {
+    "lwr_base_link".into()
+}
+
+fn default_flange_link() -> String {
+    "lwr_flange".into()
+}
+
+/// `[arm_a]` / `[arm_b]`: one arm's placement and start state.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmSpec {
+    /// Pose of the arm's base plate in the world (z up).
+    pub base: PoseSpec,
+    /// Initial joint angles, rad (7).
+    pub q_init: Vec<f64>,
+    /// Initial joint stiffness, N·m/rad (7), > 0.
+    pub joint_stiffness: Vec<f64>,
+}
+
+/// `[object]`: the object frame Σ_obj on arm A's flange.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// `T_flange_obj`: Σ_obj (the hole mouth) in arm A's flange frame.
+    pub flange_to_object: PoseSpec,
+    /// The hole's axis in Σ_obj.
+    pub hole_axis: HoleAxis,
+}
+
+/// `[tool]`: the tool frame Σ_T on arm B's flange.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToolSpec {
+    /// `T_flange_tool`: Σ_T (the peg tip, z along the peg) in arm B's flange frame.
+    pub flange_to_tool: PoseSpec,
+}
+
+/// `[stiffness]`: the desired Cartesian stiffness K_cd of the tool relative to the object, in
+/// Σ_obj. Either `matrix` (full 6×6, symmetric positive definite) or the two diagonals.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessSpec {
+    /// Diagonal of the translational block, N/m.
+    pub translational: Option<[f64; 3]>,
+    /// Diagonal of the rotational block, N·m/rad.
+    pub rotational: Option<[f64; 3]>,
+    /// The full 6×6 matrix, rows, blocks [[N/m, N/rad], [N/rad, N·m/rad]].
+    pub matrix: Option<Vec<Vec<f64>>>,
+}
+
+/// `[task]`: timing and the relative trajectory of the tool in Σ_obj.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskSpec {
+    /// Length of the run, s.
+    pub duration: f64,
+    /// Time at the approach pose before the insertion starts, s (the stiffness settles).
+    pub hold: f64,
+    /// Duration of the motion from the approach pose to full depth, s.
+    pub insertion_time: f64,
+    /// Depth of the tip below the mouth at the end of the insertion, m (the motion runs along
+    /// −axis from the start pose, so its length is the start's distance to the mouth plus this).
+    pub depth: f64,
+    /// Sampling rate of the summary's time series, Hz.
+    pub sample_rate_hz: f64,
+    /// Start offset of the peg tip from the hole axis, m, along the two axes of Σ_obj after the
+    /// hole axis in cyclic order (hole along z: [x, y]).
+    pub misalignment_offset: [f64; 2],
+    /// Start tilt of the peg about those two axes, rad.
+    pub misalignment_tilt: [f64; 2],
+    /// Where the physical hole is off the hole the controller plans for: a shift of its mouth, m,
+    /// along the two axes of Σ_obj perpendicular to the hole axis, in x, y, z order (hole along
+    /// z: [x, y]; along x: [y, z]; along y: [x, z]).
+    pub hole_position_error: [f64; 2],
+    /// A tilt of the physical hole about the same two axes (about its mouth), rad.
+    pub hole_orientation_error: [f64; 2],
+}
+
+impl Default for TaskSpec {
+    fn default() -> Self {
+        Self {
+            duration: 8.0,
+            hold: 4.0,
+            insertion_time: 3.0,
+            depth: 0.04,
+            sample_rate_hz: 50.0,
+            misalignment_offset: [0.0, 0.0],
+            misalignment_tilt: [0.0, 0.0],
+            hole_position_error: [0.0, 0.0],
+            hole_orientation_error: [0.0, 0.0],
+        }
+    }
+}
+
+/// `[physics]`: integration and contact settings. The defaults hold the 0.2 mm radial clearance of
+/// the default peg (tested in `tests/physics.rs`).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsSpec {
+    /// Physics steps per control tick (each with one solver iteration). 1: the peaks of forces and
+    /// the impulse are within 1.7 % of 16 substeps' (4 substeps: within 4.3 %), `cdsim converge`.
+    pub substeps: usize,
+    /// Damping ratio ζ of the joint impedance (the paper's D_i). A negative value is accepted
+    /// and is unstable on purpose: it exists to exercise the divergence handling.
+    pub damping_ratio: f64,
+    /// Friction coefficient of peg and hole (μ).
+    pub friction: f64,
+    /// Contact prediction distance, m (rapier's default 2 cm is far too coarse here; 0.5 mm is
+    /// within 0.8 % of 4 mm on every contact metric, `cdsim converge`).
+    pub prediction_distance: f64,
+    /// Natural frequency of contact softness, Hz.
+    pub contact_frequency_hz: f64,
+    /// Damping ratio of contact softness.
+    pub contact_damping_ratio: f64,
+    /// Joint speed above which the simulation counts as diverged, rad/s.
+    pub max_joint_speed: f64,
+    /// Length units of the rapier world per metre (1000: millimetres). Only the physics works in
+    /// them; everything it reports is SI. Metres (1) are what parry's f32 tolerances get wrong at
+    /// millimetre clearances.
+    pub length_unit: f64,
+}
+
+impl Default for PhysicsSpec {
+    fn default() -> Self {
+        Self {
+            substeps: 1,
+            damping_ratio: 0.7,
+            friction: 0.4,
+            prediction_distance: 0.0005,
+            contact_frequency_hz: 240.0,
+            contact_damping_ratio: 1.0,
+            max_joint_speed: 20.0,
+            length_unit: 1000.0,
+        }
+    }
+}
+
+/// The end of the peg that enters the hole.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum PegTip {
+    /// A flat end face with a filleted edge of `edge_radius` (a rounded cylinder): it can wedge
+    /// and jam at the mouth as real pegs do. Needs the millimetre world
+    /// (`physics.length_unit = 1000`, the default): in metres parry's f32 contacts of it are wrong
+    /// (README, "contacts").
+    #[default]
+    Flat,
+    /// A hemispherical end of the peg's radius (a capsule): self-centring.
+    Round,
+}
+
+/// `[peg]`: a round peg on arm B's flange, its tip at Σ_T, its axis along −z_T.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PegSpec {
+    /// Diameter, m.
+    pub diameter: f64,
+    /// Length, m.
+    pub length: f64,
+    /// Density, kg/m³ (steel).
+    pub density: f64,
+    /// `flat` or `round`.
+    pub tip: PegTip,
+    /// Radius of the fillet on the flat tip's edge (and the base's), m.
+    pub edge_radius: f64,
+}
+
+impl Default for PegSpec {
+    fn default() -> Self {
+        Self {
+            diameter: 0.020,
+            length: 0.080,
+            density: 7850.0,
+            tip: PegTip::Flat,
+            edge_radius: 0.0005,
+        }
+    }
+}
+
+/// `[hole]`: a block with a round hole on arm A's flange; the hole opens towards +axis of Σ_obj
+/// at its origin and runs `depth` along −axis.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HoleSpec {
+    /// Diametral clearance (hole diameter − peg diameter), m.
+    pub clearance: f64,
+    /// Depth of the hole, m.
+    pub depth: f64,
+    /// Edge of the (square-ish) block across the hole axis, m.
+    pub block_width: f64,
+    /// Material under the bottom of the hole, m.
+    pub bottom: f64,
+    /// Number of flat segments of the hole wall (a regular polygon inscribed-radius = hole radius).
+    pub segments: usize,
+    /// Width of a 45° chamfer at the mouth, m (0: none).
+    pub chamfer: f64,
+    /// Density, kg/m³ (aluminium).
+    pub density: f64,
+}
+
+impl Default for HoleSpec {
+    fn default() -> Self {
+        Self {
+            clearance: 0.0004,
+            depth: 0.040,
+            block_width: 0.060,
+            bottom: 0.020,
+            segments: 32,
+            chamfer: 0.0,
+            density: 2700.0,
+        }
+    }
+}
+
+/// A whole scenario file.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Short name (used in summaries and recordings).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    pub cell: CellSpec,
+    pub arm_a: ArmSpec,
+    pub arm_b: ArmSpec,
+    pub object: ObjectSpec,
+    pub tool: ToolSpec,
+    #[serde(default)]
+    pub controller: ControllerConfig,
+    pub stiffness: StiffnessSpec,
+    #[serde(default)]
+    pub task: TaskSpec,
+    #[serde(default)]
+    pub physics: PhysicsSpec,
+    #[serde(default)]
+    pub peg: PegSpec,
+    #[serde(default)]
+    pub hole: HoleSpec,
+}

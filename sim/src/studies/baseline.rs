@@ -1,0 +1,447 @@
+//! Contact-force regression baselines: `assets/baselines/<scenario>.json`, one entry per mode, with
+//! the settings that produced them and a tolerance per metric; and the commands on them
+//! (`cdsim bless`, `cdsim check`, `cdsim compare`).
+//!
+//! Tolerances (a metric passes when |now − baseline| ≤ abs + rel·|baseline|): forces 0.2 N + 10 %,
+//! contact impulse 0.02 N·s + 10 %, time to insert 0.02 s, e_K 0.005, k_cms 2 %, depth 0.5 mm,
+//! success exactly. The same machine reproduces every metric bit for bit (determinism test); the
+//! tolerances absorb floating-point differences across machines and compilers, while a physical change
+//! (friction ×2, another clearance) moves the forces well past them.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use cdsim_controller::controller::Mode;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::run::runner::{RunJob, completed};
+use crate::run::summary::Summary;
+use crate::scenario::loaded::Scenario;
+
+/// Format version of the baseline files.
+pub const FORMAT: u32 = 1;
+
+/// One metric's baseline value and tolerance.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Metric {
+    pub value: f64,
+    /// Absolute tolerance (the metric's unit).
+    pub abs: f64,
+    /// Relative tolerance (fraction of |value|).
+    pub rel: f64,
+}
+
+impl Metric {
+    /// Whether `now` is within tolerance.
+    pub fn passes(&self, now: f64) -> bool {
+        (now - self.value).abs() <= self.abs + self.rel * self.value.abs()
+    }
+}
+
+/// The baseline of one mode.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ModeBaseline {
+    pub success: bool,
+    pub metrics: BTreeMap<String, Metric>,
+}
+
+/// A baseline file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BaselineFile {
+    pub format: u32,
+    pub scenario: String,
+    /// The rapier version that produced the numbers.
+    pub rapier_version: String,
+    /// The scenario settings that produced them (the scenario file as parsed).
+    pub settings: serde_json::Value,
+    /// Keyed by mode (`cds_cms`, `cms_only`, `fixed`).
+    pub modes: BTreeMap<Mode, ModeBaseline>,
+}
+
+/// The baseline entry for a summary, with the tolerances its metrics declare.
+pub fn mode_baseline(s: &Summary) -> ModeBaseline {
+    ModeBaseline {
+        success: s.physics.as_ref().is_some_and(|p| p.success),
+        metrics: s
+            .regression_metrics()
+            .into_iter()
+            .map(|m| {
+                let metric = Metric {
+                    value: m.value,
+                    abs: m.abs,
+                    rel: m.rel,
+                };
+                (m.name.to_owned(), metric)
+            })
+            .collect(),
+    }
+}
+
+/// `assets/baselines/<name>.json` next to a scenario in `assets/scenarios/`.
+pub fn baseline_path(scenario_path: &Path, name: &str) -> PathBuf {
+    let dir = scenario_path.parent().unwrap_or(Path::new("."));
+    let assets = match (dir.file_name(), dir.parent()) {
+        (Some(n), Some(up)) if n == "scenarios" => up.to_owned(),
+        _ => dir.join(".."),
+    };
+    assets.join("baselines").join(format!("{name}.json"))
+}
+
+/// Why a baseline cannot be used, with the command that fixes it.
+fn unusable(path: &Path, scenario: &str, why: &str) -> Error {
+    Error::Baseline {
+        path: path.to_owned(),
+        message: format!("{why}; re-bless with `cdsim bless {scenario}`"),
+    }
+}
+
+/// Reads and checks a baseline file; `scenario` (its scenario file) names the fix in errors.
+pub fn load(path: &Path, scenario: &str) -> Result<BaselineFile> {
+    let text = std::fs::read_to_string(path).map_err(|_| Error::Baseline {
+        path: path.to_owned(),
+        message: format!("no baseline; create it with `cdsim bless {scenario}`"),
+    })?;
+    let file: BaselineFile = serde_json::from_str(&text)
+        .map_err(|e| unusable(path, scenario, &format!("malformed baseline ({e})")))?;
+    if file.format != FORMAT {
+        return Err(unusable(
+            path,
+            scenario,
+            &format!(
+                "malformed baseline (format {}, expected {FORMAT})",
+                file.format
+            ),
+        ));
+    }
+    // A baseline that would compare nothing, or pass anything, is not a baseline.
+    if file.modes.is_empty() {
+        return Err(unusable(path, scenario, "malformed baseline (no modes)"));
+    }
+    for (mode, entry) in &file.modes {
+        if entry.metrics.is_empty() {
+            return Err(unusable(
+                path,
+                scenario,
+                &format!("malformed baseline (`{mode}` has no metrics)"),
+            ));
+        }
+        for (name, m) in &entry.metrics {
+            let sane = m.abs.is_finite()
+                && m.abs >= 0.0
+                && m.rel.is_finite()
+                && (0.0..=1.0).contains(&m.rel)
+                && m.abs <= m.value.abs().max(1.0);
+            if !sane {
+                return Err(unusable(
+                    path,
+                    scenario,
+                    &format!(
+                        "malformed baseline (`{mode}` `{name}`: tolerance abs {} rel {} must be ≥ 0, rel ≤ 1 and abs ≤ max(|value|, 1))",
+                        m.abs, m.rel
+                    ),
+                ));
+            }
+        }
+    }
+    if file.rapier_version != rapier3d::VERSION {
+        return Err(unusable(
+            path,
+            scenario,
+            &format!(
+                "baseline made with rapier {}, this build has {}",
+                file.rapier_version,
+                rapier3d::VERSION
+            ),
+        ));
+    }
+    Ok(file)
+}
+
+/// One row of a check.
+#[derive(Clone, Debug)]
+pub struct CheckRow {
+    pub mode: String,
+    pub metric: String,
+    pub baseline: f64,
+    pub now: f64,
+    pub tolerance: f64,
+    pub pass: bool,
+}
+
+/// Compares a summary with a mode's baseline.
+pub fn compare(mode: Mode, base: &ModeBaseline, now: &Summary) -> Vec<CheckRow> {
+    let success = now.physics.as_ref().is_some_and(|p| p.success);
+    let m: BTreeMap<&str, f64> = now
+        .regression_metrics()
+        .into_iter()
+        .map(|m| (m.name, m.value))
+        .collect();
+    let mut rows = vec![CheckRow {
+        mode: mode.name().into(),
+        metric: "success".into(),
+        baseline: f64::from(u8::from(base.success)),
+        now: f64::from(u8::from(success)),
+        tolerance: 0.0,
+        pass: base.success == success,
+    }];
+    for (name, b) in &base.metrics {
+        let v = m.get(name.as_str()).copied().unwrap_or(f64::NAN);
+        let both_nan = v.is_nan() && b.value.is_nan();
+        rows.push(CheckRow {
+            mode: mode.name().into(),
+            metric: name.clone(),
+            baseline: b.value,
+            now: v,
+            tolerance: b.abs + b.rel * b.value.abs(),
+            pass: both_nan || b.passes(v),
+        });
+    }
+    rows
+}
+
+/// The readable table of a check (metric, baseline, now, difference, tolerance).
+pub fn table(rows: &[CheckRow]) -> String {
+    let mut out = format!(
+        "  {:<9} {:<22} {:>12} {:>12} {:>12} {:>11}  \n",
+        "mode", "metric", "baseline", "now", "difference", "tolerance"
+    );
+    for r in rows {
+        out.push_str(&format!(
+            "  {:<9} {:<22} {:>12.5} {:>12.5} {:>+12.5} {:>11.5}  {}\n",
+            r.mode,
+            r.metric,
+            r.baseline,
+            r.now,
+            r.now - r.baseline,
+            r.tolerance,
+            if r.pass { "ok" } else { "FAIL" }
+        ));
+    }
+    out
+}
+
+/// Runs `scenario` in the physics with `mode` (no recording) and returns its summary; a run that
+/// stopped early is an error.
+pub fn run_physics(scenario: &Scenario, mode: Mode) -> Result<Summary> {
+    completed(RunJob::default().mode(mode), scenario, mode.name())
+}
+
+/// The `fixed` baseline of the comparison: the scenario's K_J profile scaled so that the start's
+/// translational K_c has the trace of K_des (the same stiffness budget, not shaped).
+pub fn same_trace_fixed(scenario: &Scenario) -> Result<Scenario> {
+    let cell = scenario.cell();
+    let q0 = scenario.start_configuration(&cell)?;
+    let k0 = scenario.joint_stiffness();
+    let k_c = cdsim_controller::stiffness::cartesian_stiffness(&cell.state(&q0).j_rel, &k0, None)
+        .map_err(|cause| Error::Controller {
+        what: format!("{}: K_c at the start", scenario.path.display()),
+        cause,
+    })?;
+    let k_des = scenario.k_desired()?;
+    let c = k_des.fixed_view::<3, 3>(0, 0).trace() / k_c.fixed_view::<3, 3>(0, 0).trace();
+    let scaled = |k: &[f64]| toml::Value::Array(k.iter().map(|k| (k * c).into()).collect());
+    let spec = scenario.spec();
+    scenario.with(&[
+        ("arm_a.joint_stiffness", scaled(&spec.arm_a.joint_stiffness)),
+        ("arm_b.joint_stiffness", scaled(&spec.arm_b.joint_stiffness)),
+        ("controller.mode", Mode::Fixed.name().into()),
+    ])
+}
+
+/// The isotropic run of the comparison: the scenario with K_des's translational block replaced by
+/// its value along the hole axis in every direction (as stiff sideways as along the hole: what
+/// pushing through friction needs without shaping), tracked by cds_cms.
+pub fn isotropic(scenario: &Scenario) -> Result<Scenario> {
+    let k_des = scenario.k_desired()?;
+    let a = scenario.spec().object.hole_axis.index();
+    let axial = k_des[(a, a)];
+    let mut k = k_des;
+    for i in 0..3 {
+        for j in 0..3 {
+            k[(i, j)] = if i == j { axial } else { 0.0 };
+        }
+    }
+    let matrix = crate::json_matrix::rows(&k)
+        .into_iter()
+        .map(|row| toml::Value::Array(row.into_iter().map(toml::Value::from).collect()))
+        .collect();
+    let mut stiffness = toml::Table::new();
+    stiffness.insert("matrix".into(), toml::Value::Array(matrix));
+    let s = scenario.with(&[
+        ("stiffness", toml::Value::Table(stiffness)),
+        ("controller.mode", Mode::CdsCms.name().into()),
+    ])?;
+    s.k_desired()?;
+    Ok(s)
+}
+
+fn stdout_error(cause: std::io::Error) -> Error {
+    Error::Io {
+        path: "<stdout>".into(),
+        what: "cannot print",
+        cause,
+    }
+}
+
+/// `cdsim bless`: fresh physics runs of `modes` (all when empty) rewrite each scenario's
+/// baseline, printing to `out` what changed.
+pub fn bless(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<()> {
+    let modes: &[Mode] = if modes.is_empty() { &Mode::ALL } else { modes };
+    for path in paths {
+        let scenario = Scenario::load(path)?;
+        let name = scenario.spec().name.clone();
+        let file = baseline_path(path, &name);
+        let old = load(&file, &path.display().to_string()).ok();
+        let settings = serde_json::to_value(scenario.spec())
+            .map_err(|e| Error::serialise(path, "the scenario's settings", e))?;
+        let mut new = BaselineFile {
+            format: FORMAT,
+            scenario: name.clone(),
+            rapier_version: rapier3d::VERSION.into(),
+            settings,
+            modes: old.as_ref().map(|o| o.modes.clone()).unwrap_or_default(),
+        };
+        for &mode in modes {
+            let summary = run_physics(&scenario, mode)?;
+            let entry = mode_baseline(&summary);
+            let report = match old.as_ref().and_then(|o| o.modes.get(&mode)) {
+                Some(prev) => {
+                    let changed: Vec<_> = compare(mode, prev, &summary)
+                        .into_iter()
+                        .filter(|r| r.now.to_bits() != r.baseline.to_bits())
+                        .collect();
+                    if changed.is_empty() {
+                        format!("{name} {mode}: unchanged\n")
+                    } else {
+                        format!("{name} {mode}: changed\n{}", table(&changed))
+                    }
+                }
+                None => format!("{name} {mode}: new baseline\n"),
+            };
+            out.write_all(report.as_bytes()).map_err(stdout_error)?;
+            new.modes.insert(mode, entry);
+        }
+        let io = |cause| Error::Io {
+            path: file.clone(),
+            what: "cannot write the baseline",
+            cause,
+        };
+        if let Some(dir) = file.parent() {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let text = serde_json::to_string_pretty(&new)
+            .map_err(|e| Error::serialise(&file, "the baseline", e))?;
+        std::fs::write(&file, text + "\n").map_err(io)?;
+        writeln!(out, "wrote {}", file.display()).map_err(stdout_error)?;
+    }
+    Ok(())
+}
+
+/// `cdsim check`: fresh physics runs against each scenario's baseline (the `modes` given, or every
+/// mode in the baseline); prints a line per mode and a table per failure; the error lists every
+/// scenario and mode past tolerance.
+pub fn check(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<()> {
+    let mut failed = Vec::new();
+    for path in paths {
+        let scenario = Scenario::load(path)?;
+        let name = scenario.spec().name.clone();
+        let file = baseline_path(path, &name);
+        let shown = path.display().to_string();
+        let base = load(&file, &shown)?;
+        let wanted: Vec<Mode> = if modes.is_empty() {
+            Mode::ALL
+                .into_iter()
+                .filter(|m| base.modes.contains_key(m))
+                .collect()
+        } else {
+            modes.to_vec()
+        };
+        for mode in wanted {
+            let entry = base.modes.get(&mode).ok_or_else(|| Error::Baseline {
+                path: file.clone(),
+                message: format!(
+                    "no `{mode}` entry; bless it with `cdsim bless {shown} --mode {mode}`"
+                ),
+            })?;
+            let summary = run_physics(&scenario, mode)?;
+            let rows = compare(mode, entry, &summary);
+            let bad = rows.iter().filter(|r| !r.pass).count();
+            let mut report = if bad == 0 {
+                format!("{name} {mode}: ok\n")
+            } else {
+                format!("{name} {mode}: {bad} metric(s) past tolerance\n")
+            };
+            if bad > 0 {
+                report.push_str(&table(&rows));
+                failed.push(format!("{name} {mode}"));
+            }
+            out.write_all(report.as_bytes()).map_err(stdout_error)?;
+        }
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Request {
+            path: paths.first().cloned().unwrap_or_default(),
+            message: format!("contact-force regression in {}", failed.join(", ")),
+        })
+    }
+}
+
+/// `cdsim compare`: cds_cms, cms_only, the same-trace fixed profile and the isotropic stiffness of
+/// each scenario in the physics, as a markdown table (e_K against each run's own target); each run's summary is also written to `summaries` if given
+/// (`<scenario>_<label>.json`).
+pub fn compare_modes(
+    paths: &[PathBuf],
+    summaries: Option<&Path>,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let header = "| scenario | mode | e_K final | success | jammed | time to insert (s) | peak lateral force (N) | peak axial force (N) |\n|---|---|---|---|---|---|---|---|\n";
+    out.write_all(header.as_bytes()).map_err(stdout_error)?;
+    for path in paths {
+        let scenario = Scenario::load(path)?;
+        let runs = [
+            ("cds_cms", "cds_cms", scenario.clone(), Mode::CdsCms),
+            ("cms_only", "cms_only", scenario.clone(), Mode::CmsOnly),
+            (
+                "fixed (same trace)",
+                "fixed_same_trace",
+                same_trace_fixed(&scenario)?,
+                Mode::Fixed,
+            ),
+            (
+                "isotropic (K_des axial in every direction)",
+                "isotropic",
+                isotropic(&scenario)?,
+                Mode::CdsCms,
+            ),
+        ];
+        for (label, file_label, s, mode) in runs {
+            let r = run_physics(&s, mode)?;
+            if let Some(dir) = summaries {
+                r.write(&dir.join(format!("{}_{file_label}.json", scenario.spec().name)))?;
+            }
+            let p = r.physics.clone().unwrap_or_default();
+            let row = format!(
+                "| {} | {label} | {:.1} % | {} | {} | {} | {:.2} | {:.2} |\n",
+                scenario.spec().name,
+                100.0 * r.e_k_final,
+                if p.success { "yes" } else { "no" },
+                p.jam_time_s.map_or("no".into(), |t| format!(
+                    "{} at {t:.3} s",
+                    if p.wedged { "wedged" } else { "yes" }
+                )),
+                p.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
+                p.peak_lateral_force_n,
+                p.peak_axial_force_n
+            );
+            out.write_all(row.as_bytes()).map_err(stdout_error)?;
+        }
+    }
+    Ok(())
+}

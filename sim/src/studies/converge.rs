@@ -1,0 +1,178 @@
+//! `cdsim converge`: how the contact metrics move with the physics' resolution. One setting is
+//! varied at a time around the scenario's own (physics substeps per tick, contact prediction
+//! distance, contact stiffness), every run in the physics with the scenario's mode, and each
+//! metric is compared with the finest value of that setting (most substeps, largest prediction
+//! distance, stiffest contacts), the closest the engine gets to converged; each row also carries
+//! the two physical checks of Eq. 3 at that setting (probe-stiffness, and the F/T at rest against
+//! K_c·Δx). The defaults are chosen from this table (README, "the physics").
+
+use std::io::Write;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::studies::baseline::run_physics;
+use crate::error::{Error, Result};
+use crate::studies::probe;
+use crate::scenario::loaded::Scenario;
+
+/// A setting of `[physics]` the study varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Knob {
+    /// `physics.substeps`.
+    Substeps,
+    /// `physics.prediction_distance` (m).
+    PredictionDistance,
+    /// `physics.contact_frequency_hz`.
+    ContactFrequency,
+}
+
+impl Knob {
+    /// The scenario field.
+    pub fn field(self) -> &'static str {
+        match self {
+            Knob::Substeps => "physics.substeps",
+            Knob::PredictionDistance => "physics.prediction_distance",
+            Knob::ContactFrequency => "physics.contact_frequency_hz",
+        }
+    }
+
+    /// `scenario` with this setting at `v`, checked.
+    fn apply(self, scenario: &Scenario, v: f64) -> Result<Scenario> {
+        let value = match self {
+            Knob::Substeps => toml::Value::Integer(v as i64),
+            _ => toml::Value::Float(v),
+        };
+        scenario.with(&[(self.field(), value)])
+    }
+}
+
+/// What the study runs: values per setting (each list ends with the finest).
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub axes: Vec<(Knob, Vec<f64>)>,
+}
+
+impl Default for Study {
+    fn default() -> Self {
+        Self {
+            axes: vec![
+                (Knob::Substeps, vec![1.0, 2.0, 4.0, 8.0, 16.0]),
+                (Knob::PredictionDistance, vec![0.0005, 0.001, 0.002, 0.004]),
+                (Knob::ContactFrequency, vec![120.0, 240.0, 480.0, 960.0]),
+            ],
+        }
+    }
+}
+
+/// The metrics of one run of the study.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub knob: Knob,
+    pub value: f64,
+    pub success: bool,
+    pub peak_contact_force_n: f64,
+    pub peak_lateral_force_n: f64,
+    pub peak_axial_force_n: f64,
+    pub mean_contact_force_n: f64,
+    pub contact_impulse_ns: f64,
+    pub time_to_insert_s: Option<f64>,
+    /// Largest relative difference of the four forces and the impulse from the finest value.
+    pub max_force_deviation: f64,
+    /// `cdsim probe-stiffness`'s ‖K_meas − K_c‖_F / ‖K_c‖_F at the start.
+    pub probe_error: f64,
+    /// The F/T force at rest on the hole's bottom against K_c·Δx, relative
+    /// ([`crate::studies::probe::pressed_on_the_bottom`]).
+    pub pressed_error: f64,
+    /// Wall-clock time of the run, s.
+    pub wall_time_s: f64,
+}
+
+impl Row {
+    fn forces(&self) -> [f64; 5] {
+        [
+            self.peak_contact_force_n,
+            self.peak_lateral_force_n,
+            self.peak_axial_force_n,
+            self.mean_contact_force_n,
+            self.contact_impulse_ns,
+        ]
+    }
+}
+
+/// Runs the study on `scenario`, printing each row as it is done; returns all rows.
+pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Vec<Row>> {
+    let io = |cause| Error::Io {
+        path: "stdout".into(),
+        what: "cannot print",
+        cause,
+    };
+    writeln!(
+        out,
+        "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | probe-stiffness error | F/T vs K_c·Δx | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    )
+    .map_err(io)?;
+    let mode = scenario.spec().controller.mode;
+    // Every value is checked before the first run.
+    let variants: Vec<Vec<Scenario>> = study
+        .axes
+        .iter()
+        .map(|(knob, values)| values.iter().map(|&v| knob.apply(scenario, v)).collect())
+        .collect::<Result<_>>()?;
+    let mut rows = Vec::new();
+    for ((knob, values), scenarios) in study.axes.iter().zip(&variants) {
+        let mut axis = Vec::new();
+        for (&v, s) in values.iter().zip(scenarios) {
+            let t0 = Instant::now();
+            let p = run_physics(s, mode)?.physics.unwrap_or_default();
+            let wall_time_s = t0.elapsed().as_secs_f64();
+            let probe_error = probe::probe_stiffness(s, 0.0, &Default::default())?.relative_error;
+            let pressed_error = probe::pressed_on_the_bottom(s)?.relative_error;
+            axis.push(Row {
+                knob: *knob,
+                value: v,
+                success: p.success,
+                peak_contact_force_n: p.peak_contact_force_n,
+                peak_lateral_force_n: p.peak_lateral_force_n,
+                peak_axial_force_n: p.peak_axial_force_n,
+                mean_contact_force_n: p.mean_contact_force_n,
+                contact_impulse_ns: p.contact_impulse_ns,
+                time_to_insert_s: p.time_to_insert_s,
+                max_force_deviation: f64::NAN,
+                probe_error,
+                pressed_error,
+                wall_time_s,
+            });
+        }
+        let finest = axis.last().map(Row::forces).unwrap_or_default();
+        for r in &mut axis {
+            r.max_force_deviation = r
+                .forces()
+                .iter()
+                .zip(&finest)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1e-9))
+                .fold(0.0, f64::max);
+            writeln!(
+                out,
+                "| `{}` | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.1} % | {:.2} % | {:.2} % | {:.1} |",
+                knob.field(),
+                r.value,
+                if r.success { "yes" } else { "no" },
+                r.peak_contact_force_n,
+                r.peak_lateral_force_n,
+                r.peak_axial_force_n,
+                r.mean_contact_force_n,
+                r.contact_impulse_ns,
+                r.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
+                100.0 * r.max_force_deviation,
+                100.0 * r.probe_error,
+                100.0 * r.pressed_error,
+                r.wall_time_s
+            )
+            .map_err(io)?;
+        }
+        rows.extend(axis);
+    }
+    Ok(rows)
+}

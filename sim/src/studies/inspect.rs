@@ -1,0 +1,253 @@
+//! `cdsim inspect`: the kinematic and stiffness state of the cell at one configuration.
+
+use std::fmt;
+
+use cdsim_controller::stiffness::{self, ellipse};
+use cdsim_controller::{
+    ARM_DOF, ArmVector, CELL_DOF, CellVector, DualArmState, Matrix6, dual_arm, validate,
+};
+use serde::Serialize;
+
+use crate::run::cost::RunCost;
+use crate::error::{Error, Result};
+use crate::run::plant::PlantKind;
+use crate::json_matrix::{homogeneous, rows};
+use crate::scenario::loaded::Scenario;
+
+/// What `cdsim inspect` is asked to show instead of the scenario's start (rad; N·m/rad).
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// Arm A's joint angles (7).
+    pub q_a: Option<Vec<f64>>,
+    /// Arm B's joint angles (7).
+    pub q_b: Option<Vec<f64>>,
+    /// Joint stiffness of both arms (14, arm A then arm B).
+    pub k_joint: Option<Vec<f64>>,
+}
+
+fn arm_override(field: &str, values: &Option<Vec<f64>>, default: ArmVector) -> Result<ArmVector> {
+    let Some(v) = values else {
+        return Ok(default);
+    };
+    let check = validate::length(field, v, ARM_DOF).and_then(|()| validate::finite(field, v));
+    check.map_err(|cause| Error::Controller {
+        what: "command line".into(),
+        cause,
+    })?;
+    Ok(ArmVector::from_column_slice(v))
+}
+
+/// One arm's part of the report.
+#[derive(Debug, Serialize)]
+pub struct ArmReport {
+    /// Joint angles (rad).
+    pub q: Vec<f64>,
+    /// Flange pose in the arm's base frame.
+    #[serde(rename = "T_base_flange")]
+    pub t_base_flange: Vec<Vec<f64>>,
+    /// Geometric Jacobian of the flange origin in the base frame, rows [vx vy vz wx wy wz].
+    #[serde(rename = "J_base_flange")]
+    pub j_base_flange: Vec<Vec<f64>>,
+}
+
+/// One projected ellipse of the report.
+#[derive(Debug, Serialize)]
+pub struct EllipseReport {
+    pub alpha_max: f64,
+    pub alpha_min: f64,
+    pub phi: f64,
+}
+
+/// Everything `cdsim inspect` prints. Matrices are arrays of rows, SI units.
+#[derive(Debug, Serialize)]
+pub struct InspectReport {
+    pub scenario: String,
+    #[serde(rename = "T_world_base_a")]
+    pub t_world_base_a: Vec<Vec<f64>>,
+    #[serde(rename = "T_world_base_b")]
+    pub t_world_base_b: Vec<Vec<f64>>,
+    #[serde(rename = "T_flange_obj")]
+    pub t_flange_obj: Vec<Vec<f64>>,
+    #[serde(rename = "T_flange_tool")]
+    pub t_flange_tool: Vec<Vec<f64>>,
+    pub arm_a: ArmReport,
+    pub arm_b: ArmReport,
+    #[serde(rename = "T_world_obj")]
+    pub t_world_obj: Vec<Vec<f64>>,
+    #[serde(rename = "T_world_tool")]
+    pub t_world_tool: Vec<Vec<f64>>,
+    #[serde(rename = "T_obj_tool")]
+    pub t_obj_tool: Vec<Vec<f64>>,
+    #[serde(rename = "J_rel")]
+    pub j_rel: Vec<Vec<f64>>,
+    /// σ_max/σ_min of J_rel.
+    #[serde(rename = "J_rel_condition_number")]
+    pub j_rel_condition_number: f64,
+    #[serde(rename = "K_joint")]
+    pub k_joint: Vec<f64>,
+    #[serde(rename = "K_c")]
+    pub k_c: Vec<Vec<f64>>,
+    /// Projected translational ellipses of K_c, keyed "xy", "xz", "yz".
+    pub ellipses: std::collections::BTreeMap<&'static str, EllipseReport>,
+    /// What `cdsim run` of this scenario in the physics will cost ([`crate::cost`]).
+    pub physics_run_cost: RunCost,
+}
+
+/// Condition number σ_max/σ_min of a 6×14 Jacobian (∞ when rank-deficient).
+pub fn condition_number(state: &DualArmState) -> f64 {
+    let sv = state.j_rel.svd(false, false).singular_values;
+    let (min, max) = (sv.min(), sv.max());
+    if min > 0.0 { max / min } else { f64::INFINITY }
+}
+
+impl InspectReport {
+    /// The report at the scenario's initial joint angles and stiffness, or at `overrides`.
+    pub fn of(scenario: &Scenario, overrides: &Overrides) -> Result<Self> {
+        let (qa0, qb0) = dual_arm::split(&scenario.q_init());
+        let q = dual_arm::join(
+            &arm_override("--q-a", &overrides.q_a, qa0)?,
+            &arm_override("--q-b", &overrides.q_b, qb0)?,
+        );
+        let k = match &overrides.k_joint {
+            None => scenario.joint_stiffness(),
+            Some(v) => {
+                validate::length("--k-joint", v, CELL_DOF)
+                    .and_then(|()| validate::positive("--k-joint", v))
+                    .map_err(|cause| Error::Controller {
+                        what: "command line".into(),
+                        cause,
+                    })?;
+                CellVector::from_column_slice(v)
+            }
+        };
+        Self::new(scenario, &q, &k)
+    }
+
+    /// The report at configuration `q` with joint stiffness `k_joint`.
+    pub fn new(scenario: &Scenario, q: &CellVector, k_joint: &CellVector) -> Result<Self> {
+        let cell = scenario.cell();
+        let state = cell.state(q);
+        let k_c = stiffness::cartesian_stiffness(&state.j_rel, k_joint, None).map_err(|cause| {
+            Error::Controller {
+                what: format!(
+                    "{}: cannot map the joint stiffness",
+                    scenario.path.display()
+                ),
+                cause,
+            }
+        })?;
+        let (qa, qb) = dual_arm::split(q);
+        let arm = |q: &cdsim_controller::ArmVector, s: &cdsim_controller::ChainState| ArmReport {
+            q: q.iter().copied().collect(),
+            t_base_flange: homogeneous(&s.t_base_tip),
+            j_base_flange: rows(&cdsim_controller::kinematics::point_jacobian(
+                s,
+                &s.t_base_tip.translation.vector,
+            )),
+        };
+        Ok(Self {
+            scenario: scenario.spec().name.clone(),
+            t_world_base_a: homogeneous(&cell.t_world_base_a),
+            t_world_base_b: homogeneous(&cell.t_world_base_b),
+            t_flange_obj: homogeneous(&cell.t_flange_obj),
+            t_flange_tool: homogeneous(&cell.t_flange_tool),
+            arm_a: arm(&qa, &state.arm_a),
+            arm_b: arm(&qb, &state.arm_b),
+            t_world_obj: homogeneous(&state.t_world_obj),
+            t_world_tool: homogeneous(&state.t_world_tool),
+            t_obj_tool: homogeneous(&state.t_obj_tool),
+            j_rel: rows(&state.j_rel),
+            j_rel_condition_number: condition_number(&state),
+            k_joint: k_joint.iter().copied().collect(),
+            k_c: rows(&k_c),
+            ellipses: ellipses(&k_c),
+            physics_run_cost: RunCost::of(scenario, PlantKind::Physics),
+        })
+    }
+}
+
+fn ellipses(k_c: &Matrix6) -> std::collections::BTreeMap<&'static str, EllipseReport> {
+    ellipse::plane_ellipses(k_c)
+        .into_iter()
+        .map(|e| {
+            (
+                e.plane.name(),
+                EllipseReport {
+                    alpha_max: e.alpha_max,
+                    alpha_min: e.alpha_min,
+                    phi: e.phi,
+                },
+            )
+        })
+        .collect()
+}
+
+struct Rows<'a>(&'a [Vec<f64>], usize);
+
+impl fmt::Display for Rows<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for row in self.0 {
+            write!(f, "{:indent$}", "", indent = self.1)?;
+            for v in row {
+                write!(f, " {v:>10.5}")?;
+            }
+            writeln!(f)?;
+        }
+        Ok(())
+    }
+}
+
+fn fmt_vec(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.4}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl fmt::Display for InspectReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "scenario {}", self.scenario)?;
+        for (name, arm) in [
+            ("arm A (object)", &self.arm_a),
+            ("arm B (tool)", &self.arm_b),
+        ] {
+            writeln!(f, "\n{name}: q = [{}] rad", fmt_vec(&arm.q))?;
+            writeln!(f, "  T_base_flange:")?;
+            write!(f, "{}", Rows(&arm.t_base_flange, 2))?;
+        }
+        writeln!(f, "\nT_world_obj:")?;
+        write!(f, "{}", Rows(&self.t_world_obj, 0))?;
+        writeln!(f, "T_obj_tool (tool in the object frame):")?;
+        write!(f, "{}", Rows(&self.t_obj_tool, 0))?;
+        writeln!(
+            f,
+            "J_rel (6×14, rows [v; ω] in Σ_obj, cols [q_A; q_B]): condition number {:.2}",
+            self.j_rel_condition_number
+        )?;
+        writeln!(
+            f,
+            "K_joint (N·m/rad): A [{}]  B [{}]",
+            fmt_vec(&self.k_joint[..ARM_DOF]),
+            fmt_vec(&self.k_joint[ARM_DOF..])
+        )?;
+        writeln!(f, "K_c (Eq. 3, Σ_obj; N/m, N/rad, N·m/rad):")?;
+        write!(f, "{}", Rows(&self.k_c, 0))?;
+        writeln!(f, "projected translational ellipses:")?;
+        for (plane, e) in &self.ellipses {
+            writeln!(
+                f,
+                "  {plane}: alpha_max {:9.2} N/m  alpha_min {:9.2} N/m  phi {:7.2}°",
+                e.alpha_max,
+                e.alpha_min,
+                e.phi.to_degrees()
+            )?;
+        }
+        let c = &self.physics_run_cost;
+        writeln!(
+            f,
+            "physics run: {} ticks, {} physics steps, {} block colliders: about {:.0} s of compute",
+            c.ticks, c.physics_steps, c.block_pieces, c.estimate_s
+        )?;
+        Ok(())
+    }
+}

@@ -1,0 +1,670 @@
+//! `cdsim plot DIR`: a sweep's results as pictures, PNG and SVG of each.
+//!
+//! For every numeric swept parameter: the success rate and the mean peak lateral force against
+//! it, one curve per variant (or per `controller.mode` when the sweep has no variants), the
+//! other parameters pooled, the run count of each point on it; a parameter drawn at random is
+//! binned into 8 equal intervals. And for the first two numeric parameters, a heat map of the
+//! success rate per variant.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::studies::sweep::ParamValue;
+use crate::studies::sweep::table::{self, CaseRecord, Cell, Table};
+
+const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+const BINS: usize = 8;
+
+fn fail(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Plot {
+        path: path.to_owned(),
+        message: format!("cannot draw: {e}"),
+    }
+}
+
+/// One point of a curve.
+#[derive(Clone, Copy, Debug)]
+pub struct Point {
+    pub x: f64,
+    pub n: usize,
+    pub success_rate: f64,
+    /// Mean of `peak_lateral_force_n` over the runs that have it.
+    pub lateral_n: f64,
+}
+
+/// The curves of one parameter: per group, points in increasing x.
+pub type Curves = BTreeMap<String, Vec<Point>>;
+
+struct Data {
+    groups: Vec<String>,
+    /// Per row: group, success, peak lateral force.
+    rows: Vec<(String, bool, Option<f64>)>,
+    /// Numeric swept parameters and their per-row values.
+    params: Vec<(String, Vec<f64>)>,
+}
+
+fn data(t: &Table) -> Data {
+    let col = |name: &str| t.columns.iter().position(|c| c == name);
+    let group_col = col("variant").or(col("controller.mode"));
+    let success = col("success");
+    let lateral = col("peak_lateral_force_n");
+    let rows: Vec<(String, bool, Option<f64>)> = t
+        .rows
+        .iter()
+        .map(|r| {
+            let g = group_col
+                .and_then(|j| match &r[j] {
+                    Cell::Text(s) => Some(s.clone()),
+                    _ => None,
+                })
+                .unwrap_or_else(|| "all".into());
+            let ok = success.is_some_and(|j| r[j] == Cell::Bool(true));
+            let lat = lateral.and_then(|j| match r[j] {
+                Cell::Number(x) => Some(x),
+                _ => None,
+            });
+            (g, ok, lat)
+        })
+        .collect();
+    let mut groups: Vec<String> = Vec::new();
+    for (g, _, _) in &rows {
+        if !groups.contains(g) {
+            groups.push(g.clone());
+        }
+    }
+    let params = t
+        .params
+        .iter()
+        .filter_map(|p| col(p))
+        .filter(|&j| Some(j) != group_col)
+        .filter_map(|j| {
+            let v: Option<Vec<f64>> = t
+                .rows
+                .iter()
+                .map(|r| match r[j] {
+                    Cell::Number(x) => Some(x),
+                    _ => None,
+                })
+                .collect();
+            v.map(|v| (t.columns[j].clone(), v))
+        })
+        .filter(|(_, v)| {
+            let mut d = v.clone();
+            d.sort_by(f64::total_cmp);
+            d.dedup();
+            d.len() > 1
+        })
+        .collect();
+    Data {
+        groups,
+        rows,
+        params,
+    }
+}
+
+/// The x of each row for a parameter: its value, or its bin's centre when it takes more than
+/// 12 distinct values (a random draw).
+fn positions(values: &[f64]) -> Vec<f64> {
+    let mut d = values.to_vec();
+    d.sort_by(f64::total_cmp);
+    d.dedup();
+    if d.len() <= 12 {
+        return values.to_vec();
+    }
+    let (lo, hi) = (d[0], d[d.len() - 1]);
+    let w = (hi - lo) / BINS as f64;
+    values
+        .iter()
+        .map(|v| {
+            let b = (((v - lo) / w) as usize).min(BINS - 1);
+            lo + (b as f64 + 0.5) * w
+        })
+        .collect()
+}
+
+/// Success rate and mean peak lateral force per group and x, for one parameter.
+pub fn curves(t: &Table, param: &str) -> Curves {
+    let d = data(t);
+    let mut out = Curves::new();
+    let Some((_, values)) = d.params.iter().find(|(p, _)| p == param) else {
+        return out;
+    };
+    let xs = positions(values);
+    for g in &d.groups {
+        let mut at: BTreeMap<u64, (f64, usize, usize, f64, usize)> = BTreeMap::new();
+        for ((rg, ok, lat), &x) in d.rows.iter().zip(&xs) {
+            if rg != g {
+                continue;
+            }
+            let e = at.entry(x.to_bits()).or_insert((x, 0, 0, 0.0, 0));
+            e.1 += 1;
+            e.2 += *ok as usize;
+            if let Some(l) = lat {
+                e.3 += l;
+                e.4 += 1;
+            }
+        }
+        let mut points: Vec<Point> = at
+            .values()
+            .map(|&(x, n, ok, lat, nl)| Point {
+                x,
+                n,
+                success_rate: ok as f64 / n as f64,
+                lateral_n: if nl > 0 { lat / nl as f64 } else { f64::NAN },
+            })
+            .collect();
+        points.sort_by(|a, b| a.x.total_cmp(&b.x));
+        out.insert(g.clone(), points);
+    }
+    out
+}
+
+fn file_stem(s: &str) -> String {
+    s.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect::<String>()
+        .trim_matches('_')
+        .to_owned()
+}
+
+/// Draws every plot of the sweep in `dir` into `dir/plots`; returns the files written.
+pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+    let records = table::read_records(&dir.join("summaries.jsonl"))?;
+    if records.is_empty() {
+        return Err(Error::Request {
+            path: dir.to_owned(),
+            message: "no finished cases in summaries.jsonl".into(),
+        });
+    }
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let t = Table::of(&records)?;
+    let d = data(&t);
+    let out = dir.join("plots");
+    std::fs::create_dir_all(&out).map_err(|cause| Error::Io {
+        path: out.clone(),
+        what: "cannot create",
+        cause,
+    })?;
+    let mut written = Vec::new();
+    for (param, _) in &d.params {
+        let c = curves(&t, param);
+        for (what, label, y_max) in [
+            ("success", "success rate", Some(1.0)),
+            ("lateral", "mean peak lateral force (N)", None),
+        ] {
+            let stem = out.join(format!("{what}_vs_{}", file_stem(param)));
+            written.extend(both(
+                &stem,
+                (900, 560),
+                |root| line_plot(root, &c, param, label, what, y_max),
+                |root| line_plot(root, &c, param, label, what, y_max),
+            )?);
+        }
+    }
+    if let [(p1, v1), (p2, v2), ..] = &d.params[..] {
+        let (x1, x2) = (positions(v1), positions(v2));
+        for g in &d.groups {
+            let mut cells: BTreeMap<(u64, u64), (f64, f64, usize, usize)> = BTreeMap::new();
+            for (i, (rg, ok, _)) in d.rows.iter().enumerate() {
+                if rg == g {
+                    let e = cells
+                        .entry((x1[i].to_bits(), x2[i].to_bits()))
+                        .or_insert((x1[i], x2[i], 0, 0));
+                    e.2 += 1;
+                    e.3 += *ok as usize;
+                }
+            }
+            let cells: Vec<(f64, f64, usize, usize)> = cells.into_values().collect();
+            let stem = out.join(format!(
+                "heatmap_{}_{}_{}",
+                file_stem(g),
+                file_stem(p1),
+                file_stem(p2)
+            ));
+            written.extend(both(
+                &stem,
+                (760, 640),
+                |root| heat_map(root, &cells, p1, p2, g),
+                |root| heat_map(root, &cells, p1, p2, g),
+            )?);
+        }
+    }
+    written.push(log_rrd(&out.join("sweep.rrd"), &t, &d)?);
+    Ok(written)
+}
+
+/// The metrics that go into the sweep's recording, one time series per variant each.
+const RRD_METRICS: [&str; 5] = [
+    "success",
+    "peak_lateral_force_n",
+    "peak_contact_force_n",
+    "max_insertion_depth_m",
+    "e_K_final",
+];
+
+/// The sweep as one recording beside the runs': on the `case` timeline, each metric of each
+/// case under `sweep/<variant>/<metric>`, one time-series view per metric with a series per
+/// variant.
+fn log_rrd(path: &Path, t: &Table, d: &Data) -> Result<PathBuf> {
+    use rerun::blueprint::{Blueprint, Grid, TimePanel, TimeSeriesView};
+    let views: Vec<_> = RRD_METRICS
+        .iter()
+        .map(|m| {
+            TimeSeriesView::new(*m)
+                .with_contents(
+                    d.groups
+                        .iter()
+                        .map(|g| format!("sweep/{}/{m}", file_stem(g))),
+                )
+                .into()
+        })
+        .collect();
+    let blueprint =
+        Blueprint::new(Grid::new(views)).with_time_panel(TimePanel::new().with_timeline("case"));
+    let rec = rerun::RecordingStreamBuilder::new("cdsim-sweep")
+        .with_blueprint(blueprint)
+        .save(path)
+        .map_err(|e| Error::record(path, e))?;
+    let col = |n: &str| t.columns.iter().position(|c| c == n);
+    let case = col("case");
+    for (row, (g, _, _)) in t.rows.iter().zip(&d.rows) {
+        if let Some(Cell::Number(c)) = case.map(|j| &row[j]) {
+            rec.set_time_sequence("case", *c as i64);
+        }
+        for m in RRD_METRICS {
+            let v = match col(m).map(|j| &row[j]) {
+                Some(Cell::Number(x)) => *x,
+                Some(Cell::Bool(b)) => f64::from(u8::from(*b)),
+                _ => continue,
+            };
+            rec.log(
+                format!("sweep/{}/{m}", file_stem(g)),
+                &rerun::Scalars::single(v),
+            )
+            .map_err(|e| Error::record(path, e))?;
+        }
+    }
+    rec.flush_blocking().map_err(|e| Error::record(path, e))?;
+    Ok(path.to_owned())
+}
+
+type DrawResult = std::result::Result<(), String>;
+
+/// A labelled line through `pts` with a dot on each.
+fn curve<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: &[(f64, f64)],
+    color: RGBColor,
+    label: String,
+) -> DrawResult {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    chart
+        .draw_series(LineSeries::new(pts.to_vec(), color.stroke_width(2)))
+        .map_err(e)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+    chart
+        .draw_series(
+            pts.iter()
+                .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+        )
+        .map_err(e)?;
+    Ok(())
+}
+
+/// The same picture as PNG and SVG.
+fn both(
+    stem: &Path,
+    size: (u32, u32),
+    png: impl Fn(DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
+    svg: impl Fn(DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult,
+) -> Result<Vec<PathBuf>> {
+    let p = stem.with_extension("png");
+    let root = BitMapBackend::new(&p, size).into_drawing_area();
+    png(root).map_err(|e| fail(&p, e))?;
+    let s = stem.with_extension("svg");
+    let root = SVGBackend::new(&s, size).into_drawing_area();
+    svg(root).map_err(|e| fail(&s, e))?;
+    Ok(vec![p, s])
+}
+
+fn line_plot<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    curves: &Curves,
+    param: &str,
+    y_label: &str,
+    what: &str,
+    y_max: Option<f64>,
+) -> DrawResult {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let y = |p: &Point| {
+        if what == "success" {
+            p.success_rate
+        } else {
+            p.lateral_n
+        }
+    };
+    let all: Vec<&Point> = curves.values().flatten().collect();
+    let (x0, x1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.x), b.max(p.x))
+        });
+    let pad = ((x1 - x0) * 0.05).max(1e-12);
+    let top = y_max.unwrap_or_else(|| {
+        all.iter()
+            .map(|p| y(p))
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max)
+            * 1.15
+            + 1e-9
+    });
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{y_label} vs {param}"), ("sans-serif", 22))
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0 - pad)..(x1 + pad), 0.0..top * 1.05)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(param)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for (k, (group, points)) in curves.iter().enumerate() {
+        let color = PALETTE[k % PALETTE.len()];
+        let pts: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| y(p).is_finite())
+            .map(|p| (p.x, y(p)))
+            .collect();
+        let n: Vec<usize> = points.iter().map(|p| p.n).collect();
+        let label = if n.iter().all(|&v| v == n[0]) {
+            format!("{group} ({} runs per point)", n[0])
+        } else {
+            format!(
+                "{group} ({}–{} runs per point)",
+                n.iter().min().unwrap_or(&0),
+                n.iter().max().unwrap_or(&0)
+            )
+        };
+        curve(&mut chart, &pts, color, label)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::LowerLeft)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+fn heat_map<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    cells: &[(f64, f64, usize, usize)],
+    p1: &str,
+    p2: &str,
+    group: &str,
+) -> DrawResult {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let mut xs: Vec<f64> = cells.iter().map(|c| c.0).collect();
+    let mut ys: Vec<f64> = cells.iter().map(|c| c.1).collect();
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    let (nx, ny) = (xs.len(), ys.len());
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("success rate, {group}"), ("sans-serif", 22))
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            (0..nx.saturating_sub(1)).into_segmented(),
+            (0..ny.saturating_sub(1)).into_segmented(),
+        )
+        .map_err(e)?;
+    let label = |v: &[f64], s: &SegmentValue<usize>| match s {
+        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
+            v.get(*i).map_or(String::new(), |x| format!("{x}"))
+        }
+        SegmentValue::Last => String::new(),
+    };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(p1)
+        .y_desc(p2)
+        .x_labels(nx)
+        .y_labels(ny)
+        .x_label_formatter(&|s| label(&xs, s))
+        .y_label_formatter(&|s| label(&ys, s))
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(e)?;
+    let index = |v: &[f64], x: f64| v.iter().position(|&u| u == x).unwrap_or(0);
+    chart
+        .draw_series(cells.iter().map(|&(x, y, n, ok)| {
+            let r = ok as f64 / n as f64;
+            let (i, j) = (index(&xs, x), index(&ys, y));
+            // Red (0) to green (1).
+            let c = RGBColor((215.0 * (1.0 - r)) as u8 + 30, (180.0 * r) as u8 + 40, 60);
+            Rectangle::new(
+                [
+                    (SegmentValue::Exact(i), SegmentValue::Exact(j)),
+                    (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1)),
+                ],
+                c.filled(),
+            )
+        }))
+        .map_err(e)?;
+    chart
+        .draw_series(cells.iter().map(|&(x, y, n, ok)| {
+            let (i, j) = (index(&xs, x), index(&ys, y));
+            Text::new(
+                format!("{:.0} % of {n}", 100.0 * ok as f64 / n as f64),
+                (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
+                ("sans-serif", 15).into_font().color(&WHITE),
+            )
+        }))
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// The paper's reported e_K (Section IV): hole_y 27 %, hole_x 30 %; its posture change is shown
+/// only in photographs (Fig. 4 and 7), so the plot draws these as levels, not points.
+pub const PAPER_E_K: [(&str, f64); 2] = [("hole_y", 0.27), ("hole_x", 0.30)];
+
+/// One point of a naturalness front: (largest joint change of either arm, deg; final e_K).
+pub fn front_points(records: &[CaseRecord], variant: &str) -> Vec<(f64, f64)> {
+    let mut pts: Vec<(f64, f64)> = records
+        .iter()
+        .filter(|r| {
+            r.params
+                .iter()
+                .any(|(k, v)| k == "variant" && *v == ParamValue::Text(variant.into()))
+        })
+        .filter_map(|r| {
+            let s = r.summary.as_ref()?;
+            let change = s.naturalness.posture_change_max_rad;
+            let m = change.iter().copied().fold(0.0, f64::max);
+            Some((m.to_degrees(), s.e_k_final))
+        })
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pts
+}
+
+/// e_K against posture change for the sweeps in `dirs` (each one experiment, variants `cds_cms`
+/// over w and `cms_only`), into `stem`.png and .svg; returns the files.
+pub fn front(dirs: &[PathBuf], stem: &Path) -> Result<Vec<PathBuf>> {
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let mut curves = Vec::new();
+    let mut offline = Vec::new();
+    for d in dirs {
+        let records = table::read_records(&d.join("summaries.jsonl"))?;
+        let name = records
+            .iter()
+            .find_map(|r| r.summary.as_ref().map(|s| s.scenario.clone()))
+            .unwrap_or_else(|| d.display().to_string());
+        curves.push((
+            name,
+            front_points(&records, "cds_cms"),
+            front_points(&records, "cms_only"),
+        ));
+        // The offline optimum at budgets of joint change, on the sweep's base scenario.
+        let manifest = crate::studies::sweep::read_manifest(&d.join("sweep.json"))?;
+        let sweep = crate::studies::sweep::Sweep::load(&manifest.sweep_file)?;
+        let scenario = crate::scenario::loaded::Scenario::load(&sweep.base_path)?;
+        let mut points = Vec::new();
+        for budget in OFFLINE_BUDGETS_DEG {
+            let o = crate::studies::optimise::optimise(&scenario, budget, 12, 1)?;
+            let change = o
+                .metrics
+                .posture_change_max_rad
+                .iter()
+                .fold(0.0f64, |a, b| a.max(*b));
+            points.push((change.to_degrees(), o.e_k));
+        }
+        offline.push(points);
+    }
+    if let Some(dir) = stem.parent() {
+        std::fs::create_dir_all(dir).map_err(|cause| Error::Io {
+            path: dir.to_owned(),
+            what: "cannot create",
+            cause,
+        })?;
+    }
+    both(
+        stem,
+        (900, 600),
+        |root| front_plot(root, &curves, &offline),
+        |root| front_plot(root, &curves, &offline),
+    )
+}
+
+/// Budgets (°) of the offline optimum drawn on the front.
+pub const OFFLINE_BUDGETS_DEG: [f64; 5] = [10.0, 15.0, 30.0, 60.0, 90.0];
+
+type FrontCurves = [(String, Vec<(f64, f64)>, Vec<(f64, f64)>)];
+
+fn front_plot<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    curves: &FrontCurves,
+    offline: &[Vec<(f64, f64)>],
+) -> DrawResult {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let x_max = curves
+        .iter()
+        .flat_map(|(_, a, b)| a.iter().chain(b))
+        .map(|p| p.0)
+        .fold(10.0, f64::max)
+        * 1.05;
+    let y_max = curves
+        .iter()
+        .flat_map(|(_, a, b)| a.iter().chain(b))
+        .map(|p| 100.0 * p.1)
+        .chain(PAPER_E_K.iter().map(|p| 100.0 * p.1))
+        .fold(0.0, f64::max)
+        * 1.6;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "stiffness error vs posture change (online, posture weight w)",
+            ("sans-serif", 20),
+        )
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("largest joint change from the start, either arm (°)")
+        .y_desc("final e_K (%)")
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for (k, (name, online, cms)) in curves.iter().enumerate() {
+        let color = PALETTE[k % PALETTE.len()];
+        let pts: Vec<(f64, f64)> = online.iter().map(|&(x, y)| (x, 100.0 * y)).collect();
+        curve(
+            &mut chart,
+            &pts,
+            color,
+            format!("{name}: cds_cms, posture weight w = 0 … 30"),
+        )?;
+        if let Some(points) = offline.get(k) {
+            let pts: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x, 100.0 * y)).collect();
+            chart
+                .draw_series(DashedLineSeries::new(
+                    pts.clone(),
+                    4,
+                    3,
+                    color.stroke_width(2),
+                ))
+                .map_err(e)?
+                .label(format!("{name}: offline optimum within a budget"))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x + 5, y - 4), (x + 13, y + 4)], color.filled())
+                });
+            chart
+                .draw_series(pts.iter().map(|&(x, y)| {
+                    Rectangle::new([(x - 0.8, y - 0.4), (x + 0.8, y + 0.4)], color.filled())
+                }))
+                .map_err(e)?;
+        }
+        if let Some(&(x, y)) = cms.first() {
+            chart
+                .draw_series([TriangleMarker::new((x, 100.0 * y), 8, color.filled())])
+                .map_err(e)?
+                .label(format!("{name}: cms_only (no null-space motion)"))
+                .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 6, color.filled()));
+        }
+        if let Some((_, paper)) = PAPER_E_K.iter().find(|(n, _)| n == name) {
+            let level = 100.0 * paper;
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(0.0, level), (x_max, level)],
+                    6,
+                    4,
+                    color.stroke_width(1),
+                ))
+                .map_err(e)?
+                .label(format!(
+                    "{name}: paper, {level:.0} % (posture change not reported)"
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(1))
+                });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
