@@ -31,7 +31,10 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
 /// The first 4 s of the hole_z scenario: the hold phase, CDS at work.
 fn hold_phase() -> (Run, PhysicsPlant, PaperController) {
-    let s = cdsim_suite::edit(&cdsim_suite::load("hole_z"), &[("task.duration", 4.0.into())]);
+    let s = cdsim_suite::edit(
+        &cdsim_suite::load("hole_z"),
+        &[("task.duration", 4.0.into())],
+    );
     let run = Run::new(&s, None).unwrap();
     let p = plant(&run);
     (run, p, PaperController::new(&s, None).unwrap())

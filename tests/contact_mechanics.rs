@@ -10,10 +10,10 @@
 //! presses it on the wall for the rest of the stroke.
 
 use cdsim::Scenario;
+use cdsim::run::observer::TickOutput;
 use cdsim::run::observer::{Observer, Tick};
 use cdsim::run::plant::Sample;
 use cdsim::scenario::PegTip;
-use cdsim::run::observer::TickOutput;
 use cdsim_controller::controller::Mode;
 use nalgebra::Vector3;
 

@@ -6,10 +6,10 @@
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use cdsim::studies::inspect::{InspectReport, Overrides};
-use cdsim::run::{PlantKind, RunJob};
 use cdsim::run::Run;
+use cdsim::run::{PlantKind, RunJob};
 use cdsim::scenario::Scenario;
+use cdsim::studies::inspect::{InspectReport, Overrides};
 use proptest::prelude::*;
 
 /// Values that break numbers.

@@ -1,8 +1,8 @@
 //! Issue 3's closed loop without physics: CDS+CMS beats CMS alone and the paper's 27–30 %, while
 //! the object stays put and the relative pose holds.
 
-use cdsim::run::{PlantKind, RunJob};
 use cdsim::run::summary::Summary;
+use cdsim::run::{PlantKind, RunJob};
 use cdsim_controller::controller::Mode;
 
 fn run(name: &str, mode: Mode) -> Summary {

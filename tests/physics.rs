@@ -2,10 +2,10 @@
 //! the stiffness Eq. 3 claims, the contact force the springs predict, and the insertion itself.
 
 use cdsim::physics::world::CellWorld;
-use cdsim::run::plant::ContactReading;
 use cdsim::run::RunJob;
-use cdsim::studies::probe;
+use cdsim::run::plant::ContactReading;
 use cdsim::scenario::PegTip;
+use cdsim::studies::probe;
 use nalgebra::Vector3;
 
 fn world(name: &str) -> (cdsim::Scenario, CellWorld) {
@@ -70,7 +70,10 @@ fn pressed_on_the_bottom(tip: PegTip) {
         PegTip::Flat => "flat",
         PegTip::Round => "round",
     };
-    let s = cdsim_suite::edit(&cdsim_suite::load("hole_z"), &[("peg.tip", tip_name.into())]);
+    let s = cdsim_suite::edit(
+        &cdsim_suite::load("hole_z"),
+        &[("peg.tip", tip_name.into())],
+    );
     let r = probe::pressed_on_the_bottom(&s).unwrap();
     let (measured, predicted) = (Vector3::from(r.measured_n), Vector3::from(r.predicted_n));
     eprintln!("{tip:?} tip at rest: F/T {measured:?} N, K_c Δx {predicted:?} N");
@@ -97,9 +100,7 @@ fn flat_peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
 #[test]
 fn shipped_scenarios_insert_with_bounded_forces_and_the_object_held() {
     for (name, _) in cdsim_suite::SHIPPED {
-        let summary = RunJob::default()
-            .execute(&cdsim_suite::load(name))
-            .unwrap();
+        let summary = RunJob::default().execute(&cdsim_suite::load(name)).unwrap();
         assert!(summary.error.is_none(), "{name}: {:?}", summary.error);
         let p = summary.physics.as_ref().unwrap();
         assert!(p.success, "{name}: depth {:.4} m", p.max_insertion_depth_m);

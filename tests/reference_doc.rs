@@ -10,30 +10,20 @@ fn reference() -> String {
     std::fs::read_to_string(cdsim_suite::assets().join("../docs/reference.md")).unwrap()
 }
 
-/// Dotted paths of the leaves of `v` (objects only; arrays and values are leaves).
-fn leaves(v: &Value, prefix: &str, out: &mut BTreeSet<String>) {
-    match v {
-        Value::Object(m) => {
-            for (k, v) in m {
-                let p = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                leaves(v, &p, out);
-            }
-        }
-        _ => {
-            out.insert(prefix.to_owned());
-        }
-    }
-}
-
-/// The names of `names` that `text` does not show as `` `name` ``.
+/// The names of `names` that no table row of `text` names (as `` `name` ``) in its first cell:
+/// a mention in the prose does not count.
 fn missing(text: &str, names: impl IntoIterator<Item = String>) -> Vec<String> {
+    let first_cells: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("| "))
+        .filter_map(|l| l.split(" | ").next())
+        .collect();
     names
         .into_iter()
-        .filter(|n| !text.contains(&format!("`{n}`")))
+        .filter(|n| {
+            let quoted = format!("`{n}`");
+            !first_cells.iter().any(|c| c.contains(&quoted))
+        })
         .collect()
 }
 
@@ -41,10 +31,13 @@ fn missing(text: &str, names: impl IntoIterator<Item = String>) -> Vec<String> {
 fn every_scenario_field_is_in_the_reference() {
     let s = cdsim_suite::load("hole_z");
     let mut fields = BTreeSet::new();
-    leaves(&serde_json::to_value(s.spec()).unwrap(), "", &mut fields);
+    cdsim_suite::leaves(&serde_json::to_value(s.spec()).unwrap(), "", &mut fields);
     assert!(fields.len() > 50, "{fields:?}");
     let gone = missing(&reference(), fields);
-    assert!(gone.is_empty(), "docs/reference.md lacks the scenario fields {gone:?}");
+    assert!(
+        gone.is_empty(),
+        "docs/reference.md lacks the scenario fields {gone:?}"
+    );
 }
 
 #[test]
@@ -58,20 +51,26 @@ fn every_summary_key_is_in_the_reference() {
         panic!("a summary is an object");
     };
     let mut names: BTreeSet<String> = top.keys().cloned().collect();
-    // The parts of the nested objects, by their own names.
-    for v in top.values() {
+    // The parts of the nested objects, as `parent.part`.
+    for (k, v) in &top {
         if let Value::Object(inner) = v {
-            names.extend(inner.keys().cloned());
+            names.extend(inner.keys().map(|i| format!("{k}.{i}")));
         }
     }
     assert!(names.len() > 45, "{names:?}");
     let gone = missing(&reference(), names);
-    assert!(gone.is_empty(), "docs/reference.md lacks the summary keys {gone:?}");
+    assert!(
+        gone.is_empty(),
+        "docs/reference.md lacks the summary keys {gone:?}"
+    );
 }
 
 #[test]
 fn the_check_finds_a_name_that_is_not_there() {
-    let text = "| `a.b` | m | 1 | … |";
+    let text = "The field `a.c` in prose.\n| `a.b` | m | 1 | `a.d` in a later cell |";
     assert!(missing(text, ["a.b".to_owned()]).is_empty());
-    assert_eq!(missing(text, ["a.c".to_owned()]), ["a.c"]);
+    assert_eq!(
+        missing(text, ["a.c".to_owned(), "a.d".to_owned()]),
+        ["a.c", "a.d"]
+    );
 }

@@ -8,11 +8,11 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use cdsim::Scenario;
-use cdsim::studies::inspect::{InspectReport, Overrides};
 use cdsim::physics::PhysicsPlant;
+use cdsim::run::Run;
 use cdsim::run::plant::ContactReading;
 use cdsim::run::{PlantKind, RunJob};
-use cdsim::run::Run;
+use cdsim::studies::inspect::{InspectReport, Overrides};
 use serde_json::Value;
 
 /// What a field is expected to move.
@@ -169,25 +169,6 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
 }
 
-/// Every leaf of a JSON value as a dotted path (arrays are leaves).
-fn leaves(v: &Value, prefix: &str, out: &mut BTreeSet<String>) {
-    match v {
-        Value::Object(m) => {
-            for (k, v) in m {
-                let p = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                leaves(v, &p, out);
-            }
-        }
-        _ => {
-            out.insert(prefix.to_string());
-        }
-    }
-}
-
 /// Sets `path` = `value` (TOML) in a scenario document.
 fn set(doc: &mut toml::Table, path: &str, value: &str) {
     let value: toml::Value =
@@ -267,7 +248,10 @@ fn observe(probe: Probe, s: cdsim::Result<Scenario>) -> String {
         }
         Kinematic | Physics => {
             let (s, kind) = if matches!(probe, Physics) {
-                (s.with(&[("task.duration", 0.1.into())])?, PlantKind::Physics)
+                (
+                    s.with(&[("task.duration", 0.1.into())])?,
+                    PlantKind::Physics,
+                )
             } else {
                 (s, PlantKind::Kinematic)
             };
@@ -288,7 +272,7 @@ fn observe(probe: Probe, s: cdsim::Result<Scenario>) -> String {
 fn every_scenario_field_is_in_the_table() {
     let s = cdsim_suite::load("hole_z");
     let mut fields = BTreeSet::new();
-    leaves(&serde_json::to_value(&s.spec()).unwrap(), "", &mut fields);
+    cdsim_suite::leaves(&serde_json::to_value(s.spec()).unwrap(), "", &mut fields);
     let listed: BTreeSet<String> = CHANGES.iter().map(|c| c.field.to_string()).collect();
     let missing: Vec<_> = fields.difference(&listed).collect();
     let unknown: Vec<_> = listed.difference(&fields).collect();

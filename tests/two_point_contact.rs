@@ -40,9 +40,9 @@
 
 use cdsim::Scenario;
 use cdsim::run::observer::Tick;
+use cdsim::run::observer::TickOutput;
 use cdsim::run::plant::Sample;
 use cdsim::scenario::PegTip;
-use cdsim::run::observer::TickOutput;
 use cdsim_controller::controller::Mode;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 

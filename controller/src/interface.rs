@@ -57,7 +57,12 @@ impl JointCommand {
     pub fn check(&self, effort_limits: &CellVector) -> Result<()> {
         let bad = |field: &str, j: usize, value: f64, why: &str| Error::Invalid {
             field: format!("command.{field}"),
-            message: format!("joint {} (arm {} joint {}): {value} {why}", j + 1, arm(j), j % 7 + 1),
+            message: format!(
+                "joint {} (arm {} joint {}): {value} {why}",
+                j + 1,
+                arm(j),
+                j % 7 + 1
+            ),
         };
         for (field, v) in [
             ("q_cmd", &self.q_cmd),
@@ -90,7 +95,10 @@ impl JointCommand {
                     "tau_ff",
                     j,
                     self.tau_ff[j],
-                    &format!("N·m is beyond the joint's effort limit {}", effort_limits[j]),
+                    &format!(
+                        "N·m is beyond the joint's effort limit {}",
+                        effort_limits[j]
+                    ),
                 ));
             }
         }

@@ -52,7 +52,7 @@
 //! | projected ellipses α_max, α_min, φ (section III) | [`stiffness::ellipse::plane_ellipses`] |
 //! | one control period of the whole scheme | [`controller::CdsController::tick`] |
 //!
-//! Departures from the printed paper (each measured; see the README): J_γi and J_Kcms,i carry the
+//! Departures from the printed paper (each measured; docs/results.md): J_γi and J_Kcms,i carry the
 //! outer −K_c(·)K_c of Eq. 4; Ĵ₂ = J₂(I − J₁⁺J₁) (the printed J₂(I − J₂⁺J₂) is zero); the third
 //! term of Eq. 12 moves along an orthonormal basis of the null space of [J₁; J_R].
 
@@ -62,8 +62,8 @@ pub mod cms;
 pub mod controller;
 pub mod dual_arm;
 pub mod error;
-pub mod interface;
 pub mod ik;
+pub mod interface;
 pub mod kinematics;
 pub mod limits;
 pub mod stiffness;

@@ -107,7 +107,11 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
     /// A JSON serialisation error, naming the file it was for.
-    pub fn serialise(path: impl Into<PathBuf>, what: &'static str, e: impl std::fmt::Display) -> Self {
+    pub fn serialise(
+        path: impl Into<PathBuf>,
+        what: &'static str,
+        e: impl std::fmt::Display,
+    ) -> Self {
         Error::Serialise {
             path: path.into(),
             what,

@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
+use cdsim::record::RecorderOptions;
+use cdsim::run::{PlantKind, RunJob};
+use cdsim::scenario::Scenario;
 use cdsim::studies::baseline;
 use cdsim::studies::inspect::{InspectReport, Overrides};
-use cdsim::run::{PlantKind, RunJob};
-use cdsim::record::RecorderOptions;
-use cdsim::scenario::Scenario;
 use cdsim_controller::controller::Mode;
 use clap::{Parser, Subcommand};
 

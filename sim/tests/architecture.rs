@@ -177,7 +177,9 @@ fn no_module_of_the_library_uses_one_that_uses_it_back() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let edges = graph(&src);
     // The graph is real: the loop uses the plant trait, the physics plant implements it.
-    assert!(edges["run"].contains("plant") && edges["physics"].contains("plant"));
+    assert!(
+        edges["run::closed_loop"].contains("run::plant") && edges["physics"].contains("run::plant")
+    );
     if let Some(cycle) = find_cycle(&edges) {
         let path: Vec<&str> = cycle.iter().map(|m| name(m)).collect();
         panic!("modules in a circle: {}", path.join(" → "));

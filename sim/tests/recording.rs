@@ -356,7 +356,12 @@ fn an_own_controller_runs_through_the_runner_with_the_full_summary_and_recording
     assert!(back.k_cms_final[0].is_nan() && back.e_k_final == summary.e_k_final);
     let chunks = chunks(&rrd);
     let entities: BTreeSet<String> = chunks.iter().map(|c| c.entity_path().to_string()).collect();
-    for e in ["/world/tool/peg", "/metrics/e_K", "/metrics/q/arm_b", "/forces/ft/force"] {
+    for e in [
+        "/world/tool/peg",
+        "/metrics/e_K",
+        "/metrics/q/arm_b",
+        "/forces/ft/force",
+    ] {
         assert!(entities.contains(e), "missing {e}");
     }
 }

@@ -318,7 +318,15 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
                 .collect();
             let ok = runs
                 .iter()
-                .filter(|r| r.summary.as_ref().unwrap().physics.as_ref().unwrap().success)
+                .filter(|r| {
+                    r.summary
+                        .as_ref()
+                        .unwrap()
+                        .physics
+                        .as_ref()
+                        .unwrap()
+                        .success
+                })
                 .count();
             assert_eq!(
                 (p.n, p.success_rate),

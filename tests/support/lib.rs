@@ -53,3 +53,22 @@ pub fn run_physics(
     assert!(summary.error.is_none(), "{:?}", summary.error);
     summary
 }
+
+/// Dotted paths of the leaves of a JSON value (objects only; arrays and values are leaves).
+pub fn leaves(v: &serde_json::Value, prefix: &str, out: &mut std::collections::BTreeSet<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, v) in m {
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                leaves(v, &p, out);
+            }
+        }
+        _ => {
+            out.insert(prefix.to_owned());
+        }
+    }
+}

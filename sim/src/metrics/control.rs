@@ -14,7 +14,10 @@ use crate::run::plant::Sample;
 pub struct TimeSeries {
     pub rate_hz: f64,
     pub t: Vec<f64>,
-    #[serde(rename = "e_K", deserialize_with = "crate::json_matrix::nan_as_null::list")]
+    #[serde(
+        rename = "e_K",
+        deserialize_with = "crate::json_matrix::nan_as_null::list"
+    )]
     pub e_k: Vec<f64>,
     #[serde(deserialize_with = "crate::json_matrix::nan_as_null::list")]
     pub k_cms1: Vec<f64>,

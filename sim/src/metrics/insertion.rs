@@ -144,7 +144,11 @@ impl ForceFilter {
     }
 
     /// Adds one tick's reading and returns the filtered forces.
-    pub fn push(&mut self, contact: &ContactReading, t_world_obj: &Isometry3<f64>) -> FilteredForces {
+    pub fn push(
+        &mut self,
+        contact: &ContactReading,
+        t_world_obj: &Isometry3<f64>,
+    ) -> FilteredForces {
         let wrench = &contact.wrench;
         if self.window.len() == self.window_len {
             self.window.pop_front();
@@ -191,12 +195,7 @@ impl InsertionMetrics {
 }
 
 impl Observer for InsertionMetrics {
-    fn observe(
-        &mut self,
-        tick: &Tick<'_>,
-        out: &TickOutput,
-        sample: &Sample,
-    ) -> Result<(), Error> {
+    fn observe(&mut self, tick: &Tick<'_>, out: &TickOutput, sample: &Sample) -> Result<(), Error> {
         let Some(contact) = &sample.contact else {
             return Ok(());
         };

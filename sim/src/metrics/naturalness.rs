@@ -2,7 +2,7 @@
 //! joint-limit margin, each arm's manipulability, and the gravity-torque effort of the posture.
 //! All from the *measured* joint angles of the plant.
 //!
-//! Definitions (README, "Naturalness"):
+//! Definitions (docs/results.md, "Naturalness"):
 //! - posture change, per arm: the largest |q_i(t) − q_i(0)| over the run and the arm's joints,
 //!   and the RMS of q_i(t) − q_i(0) over every tick and the arm's 7 joints;
 //! - joint-limit margin: min(q − q_min, q_max − q) / ((q_max − q_min)/2), 1 at mid-range and 0 at a

@@ -18,7 +18,7 @@ use cdsim_controller::interface::JointCommand;
 use cdsim_controller::{CellVector, DualArmCell};
 
 use crate::error::{Error, Result};
-use crate::run::plant::{PlantKind, ContactReading, Plant, Sample};
+use crate::run::plant::{ContactReading, Plant, PlantKind, Sample};
 use crate::scenario::loaded::Scenario;
 use world::CellWorld;
 
@@ -67,7 +67,9 @@ impl Plant for PhysicsPlant {
     }
 
     fn advance(&mut self, cmd: &JointCommand, dt: f64) -> Result<&Sample, Error> {
-        if let Some(j) = (0..cmd.k_joint.len()).find(|&j| cmd.k_joint[j] == 0.0 && cmd.tau_ff[j] != 0.0) {
+        if let Some(j) =
+            (0..cmd.k_joint.len()).find(|&j| cmd.k_joint[j] == 0.0 && cmd.tau_ff[j] != 0.0)
+        {
             return Err(Error::Command(format!(
                 "joint {}: a feed-forward torque of {} N·m on a joint of zero stiffness: the physics realises τ_ff as the spring's rest shift τ/k, which needs k > 0",
                 j + 1,

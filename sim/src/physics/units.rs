@@ -5,7 +5,7 @@
 //! default: `physics.length_unit = 1000`), masses in kg and times in s, so forces are in
 //! kg·mm/s² = 10⁻³ N, torques and joint stiffnesses in kg·mm²/s² = 10⁻⁶ N·m, inertias in kg·mm².
 //! The reason: parry's GJK/EPA tolerances are fixed f32 constants, which at metre scale report
-//! spurious penetrations of a flat peg at millimetre clearance (see the README, "contacts").
+//! spurious penetrations of a flat peg at millimetre clearance (docs/physics.md, "Contacts").
 //! With `per_metre = 1` every conversion is exact and the world is the SI one.
 
 use nalgebra::{Isometry3, Vector3};

@@ -12,11 +12,11 @@ use super::groups::Role;
 use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
 use super::units::{Units, mat3, rotation_matrix};
-use cdsim_controller::interface::JointCommand;
 use crate::error::{Error, Result};
 use crate::run::plant::ContactReading;
-use crate::scenario::loaded::Scenario;
 use crate::scenario::PhysicsSpec;
+use crate::scenario::loaded::Scenario;
+use cdsim_controller::interface::JointCommand;
 
 /// The rapier world of the cell and where everything is in it.
 pub struct CellWorld {
@@ -45,7 +45,7 @@ pub fn empty_world(spec: &PhysicsSpec, units: &Units) -> PhysicsWorld {
     // The "normalized" lengths below are in metres: rapier multiplies them by this.
     ip.length_unit = units.per_metre as Real;
     ip.num_solver_iterations = 1;
-    // Recycled contacts go stale: the peg sticks at the mouth (README, convergence).
+    // Recycled contacts go stale: the peg sticks at the mouth (docs/physics.md, convergence).
     ip.contact_recycling = false;
     ip.contact_clustering = false;
     ip.normalized_prediction_distance = spec.prediction_distance as Real;

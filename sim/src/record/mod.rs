@@ -26,8 +26,8 @@
 
 pub mod blueprint;
 pub mod columns;
-pub mod to_rerun;
 pub mod static_shapes;
+pub mod to_rerun;
 
 use std::path::{Path, PathBuf};
 
@@ -38,11 +38,11 @@ use rerun::{RecordingStream, RecordingStreamBuilder};
 
 use crate::error::{Error, Result};
 use crate::metrics::insertion::{FilteredForces, ForceFilter};
-use crate::scenario::scene::Hole;
 use crate::run::observer::{Observer, Tick, TickOutput};
 use crate::run::plant::Sample;
-use crate::scenario::loaded::Scenario;
 use crate::run::summary::Summary;
+use crate::scenario::loaded::Scenario;
+use crate::scenario::scene::Hole;
 use columns::{Columns, Now};
 use to_rerun::{DARK, RED, ellipsoid_axes, quat, v3};
 
@@ -233,7 +233,10 @@ impl Recorder {
             ("metrics/relative_error_rad", rel.fixed_rows::<3>(3).norm()),
             ("metrics/object_drift_m", d.object_error.norm()),
         ] {
-            self.scalars.push(path, now, [v]);
+            // A controller without common mode stiffnesses reports NaN: no series then.
+            if !v.is_nan() {
+                self.scalars.push(path, now, [v]);
+            }
         }
         // One series per arm with 7 values: joints 1–7.
         let (q, k) = (out.command.q_cmd.as_slice(), out.command.k_joint.as_slice());
@@ -397,7 +400,7 @@ impl Recorder {
                 .with_colors([DARK]),
             )
             .map_err(|e| Error::record(&self.path, e))?;
-        // The naturalness metrics of the run, at its last step (README, "Naturalness").
+        // The naturalness metrics of the run, at its last step (docs/results.md, "Naturalness").
         let n = &summary.naturalness;
         for (name, values) in [
             ("posture_change_max_rad", n.posture_change_max_rad.to_vec()),

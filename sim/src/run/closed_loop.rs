@@ -81,7 +81,8 @@ impl Run {
         let steps = (scenario.spec().task.duration / config.dt()).round() as u64;
         let force_bound_n = force_bound(&cds, trajectory.travel);
         let (a, b) = (cell.arm_a.effort_limits(), cell.arm_b.effort_limits());
-        let effort_limits = CellVector::from_fn(|j, _| if j < ARM_DOF { a[j] } else { b[j - ARM_DOF] });
+        let effort_limits =
+            CellVector::from_fn(|j, _| if j < ARM_DOF { a[j] } else { b[j - ARM_DOF] });
         Ok(Self {
             scenario: scenario.clone(),
             k_joint0: cds.k_joint(),
@@ -116,8 +117,13 @@ impl Run {
         let rate_hz = self.scenario.spec().controller.rate_hz;
         let task = &self.scenario.spec().task;
         let start = plant.sample();
-        let mut control =
-            ControlMetrics::new(rate_hz, task.sample_rate_hz, task.hold, start.q, self.k_cms0);
+        let mut control = ControlMetrics::new(
+            rate_hz,
+            task.sample_rate_hz,
+            task.hold,
+            start.q,
+            self.k_cms0,
+        );
         let mut naturalness = Naturalness::new(&self.scenario, start.q);
         let mut insertion = start
             .contact
@@ -137,8 +143,11 @@ impl Run {
             let command = match controller
                 .tick(&measured.measurement(t_control))
                 .map_err(|e| e.to_string())
-                .and_then(|c| c.check(&self.effort_limits).map(|()| c).map_err(|e| e.to_string()))
-            {
+                .and_then(|c| {
+                    c.check(&self.effort_limits)
+                        .map(|()| c)
+                        .map_err(|e| e.to_string())
+                }) {
                 Ok(command) => command,
                 Err(e) => {
                     error = Some(format!("controller at t = {t_control:.4} s: {e}"));
@@ -176,7 +185,8 @@ impl Run {
                     break;
                 }
             };
-            asked_ignored |= out.command.damping_ratio.is_some() || out.command.tau_ff != CellVector::zeros();
+            asked_ignored |=
+                out.command.damping_ratio.is_some() || out.command.tau_ff != CellVector::zeros();
             last = Some(out);
             let t = t_control + dt;
             let tip = detector.tip(sample);
@@ -223,6 +233,7 @@ impl Run {
             rate_hz,
             k_des: self.k_desired,
             force_bound_n: self.force_bound_n,
+            wall_time_s: wall,
         };
         let mut summary = Summary::build(
             &info,
@@ -232,7 +243,6 @@ impl Run {
             &self.final_state(last.as_ref()),
             stop,
             error,
-            wall,
         );
         if let Some(what) = plant.ignores().filter(|_| asked_ignored) {
             summary
@@ -249,8 +259,8 @@ impl Run {
     /// activity) reads as nominal: rank 9, conditions NaN, no limit.
     pub fn assess(&self, command: &JointCommand, measured: &Sample, t: f64) -> Diagnostics {
         let state = self.cell.state(&measured.q);
-        let k_c = cartesian_stiffness(&state.j_rel, &command.k_joint, None)
-            .unwrap_or(Matrix6::zeros());
+        let k_c =
+            cartesian_stiffness(&state.j_rel, &command.k_joint, None).unwrap_or(Matrix6::zeros());
         let target = self.trajectory.sample(t);
         let obj = &measured.t_world_obj;
         let relative = relative_pose_error(&target.pose, &(obj.inverse() * measured.t_world_tool));

@@ -3,7 +3,6 @@
 
 use std::collections::VecDeque;
 
-
 use crate::run::plant::Sample;
 use crate::scenario::loaded::Scenario;
 use crate::scenario::scene::{Hole, TipState};

@@ -6,7 +6,7 @@ use cdsim_controller::interface::JointCommand;
 use cdsim_controller::{CellVector, DualArmCell};
 
 use crate::error::Error;
-use crate::run::plant::{PlantKind, Plant, Sample};
+use crate::run::plant::{Plant, PlantKind, Sample};
 
 /// Exact integration of the commands: the measured angles are the commanded ones.
 #[derive(Clone, Debug)]
@@ -43,7 +43,9 @@ impl Plant for KinematicPlant {
     }
 
     fn ignores(&self) -> Option<&'static str> {
-        Some("stiffness, damping and feed-forward torque (the kinematic plant puts the joints at q_cmd)")
+        Some(
+            "stiffness, damping and feed-forward torque (the kinematic plant puts the joints at q_cmd)",
+        )
     }
 
     fn advance(&mut self, cmd: &JointCommand, _dt: f64) -> Result<&Sample, Error> {

@@ -47,24 +47,14 @@ pub struct TickOutput {
 /// Something that sees every tick of a run.
 pub trait Observer {
     /// One tick; an error stops the run, and the summary reports it.
-    fn observe(
-        &mut self,
-        tick: &Tick<'_>,
-        out: &TickOutput,
-        sample: &Sample,
-    ) -> Result<(), Error>;
+    fn observe(&mut self, tick: &Tick<'_>, out: &TickOutput, sample: &Sample) -> Result<(), Error>;
 }
 
 impl<F> Observer for F
 where
     F: FnMut(&Tick<'_>, &TickOutput, &Sample) -> Result<(), Error>,
 {
-    fn observe(
-        &mut self,
-        tick: &Tick<'_>,
-        out: &TickOutput,
-        sample: &Sample,
-    ) -> Result<(), Error> {
+    fn observe(&mut self, tick: &Tick<'_>, out: &TickOutput, sample: &Sample) -> Result<(), Error> {
         self(tick, out, sample)
     }
 }

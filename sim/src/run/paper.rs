@@ -8,8 +8,8 @@ use cdsim_controller::{CellVector, Matrix6};
 use nalgebra::Vector3;
 
 use crate::error::{Error, Result};
-use crate::scenario::trajectory::InsertionTrajectory;
 use crate::scenario::loaded::Scenario;
+use crate::scenario::trajectory::InsertionTrajectory;
 
 /// Ajoudani et al.'s CDS/CMS controller on a scenario's task.
 #[derive(Clone, Debug)]

@@ -9,11 +9,11 @@ use cdsim_controller::{ARM_DOF, CellVector, Matrix6};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::json_matrix::{nan_as_null, rows};
 use crate::metrics::control::{ControlMetrics, TimeSeries};
 use crate::metrics::insertion::InsertionSummary;
 use crate::metrics::naturalness::NaturalnessSummary;
 use crate::metrics::regression::RegressionMetric;
-use crate::json_matrix::{nan_as_null, rows};
 use crate::run::plant::PlantKind;
 
 /// Everything that depends on the machine's speed (kept apart so that summaries compare exactly).
@@ -119,7 +119,7 @@ pub struct Summary {
     #[serde(default)]
     pub stop: Stop,
     pub time_series: TimeSeries,
-    /// Posture change, joint-limit margin, manipulability, gravity effort (README, "Naturalness").
+    /// Posture change, joint-limit margin, manipulability, gravity effort (docs/results.md, "Naturalness").
     #[serde(flatten)]
     pub naturalness: NaturalnessSummary,
     /// Insertion and contact metrics (physics plant only).
@@ -362,6 +362,8 @@ pub struct RunInfo {
     /// Largest force the arms' springs can plausibly press the peg with (N): beyond it a contact
     /// force is physically implausible (see [`InsertionSummary::implausible`]).
     pub force_bound_n: f64,
+    /// Wall-clock time of the run (s).
+    pub wall_time_s: f64,
 }
 
 impl Summary {
@@ -374,8 +376,8 @@ impl Summary {
         last: &FinalState,
         stop: Stop,
         error: Option<String>,
-        wall_time_s: f64,
     ) -> Summary {
+        let wall_time_s = info.wall_time_s;
         let duration_s = m.steps as f64 / info.rate_hz;
         Summary {
             scenario: info.scenario.clone(),

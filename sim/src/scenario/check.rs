@@ -272,7 +272,7 @@ fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
             format!("= {}: must be in 8..=512", hole.segments),
         ));
     }
-    let radius = 0.5 * (peg.diameter + hole.clearance);
+    let radius = crate::scenario::scene::hole_radius(peg, hole);
     if radius >= 0.5 * hole.block_width - 0.002 {
         return Err(invalid(
             "hole.block_width",

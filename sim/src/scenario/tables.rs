@@ -34,7 +34,6 @@
 //! `[controller]` is the controller crate's own
 //! [`ControllerConfig`](cdsim_controller::controller::ControllerConfig).
 
-
 /// Share of the hole depth the tip must reach for the insertion to count as complete (see
 /// [`crate::events`]); a `task.depth` short of it is refused.
 pub const COMPLETE_DEPTH_SHARE: f64 = 0.95;
@@ -246,7 +245,7 @@ pub enum PegTip {
     /// A flat end face with a filleted edge of `edge_radius` (a rounded cylinder): it can wedge
     /// and jam at the mouth as real pegs do. Needs the millimetre world
     /// (`physics.length_unit = 1000`, the default): in metres parry's f32 contacts of it are wrong
-    /// (README, "contacts").
+    /// (docs/physics.md, "Contacts").
     #[default]
     Flat,
     /// A hemispherical end of the peg's radius (a capsule): self-centring.

@@ -4,17 +4,17 @@
 //! metric is compared with the finest value of that setting (most substeps, largest prediction
 //! distance, stiffest contacts), the closest the engine gets to converged; each row also carries
 //! the two physical checks of Eq. 3 at that setting (probe-stiffness, and the F/T at rest against
-//! K_c·Δx). The defaults are chosen from this table (README, "the physics").
+//! K_c·Δx). The defaults are chosen from this table (docs/physics.md).
 
 use std::io::Write;
 use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::studies::baseline::run_physics;
 use crate::error::{Error, Result};
-use crate::studies::probe;
 use crate::scenario::loaded::Scenario;
+use crate::studies::baseline::run_physics;
+use crate::studies::probe;
 
 /// A setting of `[physics]` the study varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

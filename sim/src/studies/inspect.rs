@@ -8,10 +8,10 @@ use cdsim_controller::{
 };
 use serde::Serialize;
 
-use crate::run::cost::RunCost;
 use crate::error::{Error, Result};
-use crate::run::plant::PlantKind;
 use crate::json_matrix::{homogeneous, rows};
+use crate::run::cost::RunCost;
+use crate::run::plant::PlantKind;
 use crate::scenario::loaded::Scenario;
 
 /// What `cdsim inspect` is asked to show instead of the scenario's start (rad; N·m/rad).

@@ -8,11 +8,11 @@ use cdsim_controller::{CellVector, Matrix6, Vector6};
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::physics::world::CellWorld;
 use crate::error::{Error, Result};
-use crate::run::runner::{PlantKind, RunJob, completed};
-use crate::run::plant::ContactReading;
 use crate::json_matrix::rows;
+use crate::physics::world::CellWorld;
+use crate::run::plant::ContactReading;
+use crate::run::runner::{PlantKind, RunJob, completed};
 use crate::scenario::loaded::Scenario;
 
 /// Probe magnitudes and timing.
@@ -82,9 +82,8 @@ pub fn probe_stiffness(
     // posture and stiffness probed.
     let job = RunJob::new(PlantKind::Kinematic).steps((at_time / dt).round() as u64);
     let summary = completed(job, scenario, &format!("kinematic run to {at_time} s"))?;
-    let q: CellVector = CellVector::from_iterator(
-        summary.q_a_final.iter().chain(&summary.q_b_final).copied(),
-    );
+    let q: CellVector =
+        CellVector::from_iterator(summary.q_a_final.iter().chain(&summary.q_b_final).copied());
     let k = CellVector::from_column_slice(&summary.k_joint_final);
     let cell = scenario.cell();
     let state = cell.state(&q);

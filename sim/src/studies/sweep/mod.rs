@@ -270,7 +270,11 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             }
             let case = &sweep.cases[i];
             let record = run_case(case, &scenarios[i], &interrupt, opts);
-            if record.summary.as_ref().is_some_and(|s| s.stop.signal().is_some()) {
+            if record
+                .summary
+                .as_ref()
+                .is_some_and(|s| s.stop.signal().is_some())
+            {
                 return; // not finished: the resumed sweep runs it again
             }
             if record.failed() {

@@ -35,7 +35,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::scenario::loaded::Scenario;
+use crate::scenario::loaded::{Scenario, set_path};
 
 /// A distribution of one drawn field.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -188,6 +188,7 @@ impl Sweep {
             cause,
         })?;
         let base = Scenario::from_toml(&base_text, &base_path)?;
+        check_paths(&spec, base.table()).map_err(|m| fail(&path, m))?;
         let cases = expand(&spec).map_err(|m| fail(&path, m))?;
         Ok(Self {
             path,
@@ -236,6 +237,41 @@ pub fn describe(params: &[(String, ParamValue)]) -> String {
         })
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// Every path of the sweep set once on the base scenario's table, in the order a case sets them
+/// (`set`, each variant's, the grid's, the draws'): a path that is not the scenario's is named
+/// before anything is expanded. (The values are checked per case, by [`Scenario::with`].)
+fn check_paths(spec: &SweepSpec, base: &toml::Table) -> std::result::Result<(), String> {
+    let mut common = base.clone();
+    for (field, value) in &spec.set {
+        set_path(&mut common, field, value.clone()).map_err(|m| format!("set.\"{field}\": {m}"))?;
+    }
+    let variants: Vec<Option<&Variant>> = if spec.variant.is_empty() {
+        vec![None]
+    } else {
+        spec.variant.iter().map(Some).collect()
+    };
+    for variant in variants {
+        let mut t = common.clone();
+        if let Some(v) = variant {
+            for (field, value) in &v.set {
+                set_path(&mut t, field, value.clone())
+                    .map_err(|m| format!("variant {:?}: \"{field}\": {m}", v.label))?;
+            }
+        }
+        for (field, values) in &spec.grid {
+            if let Some(value) = values.first() {
+                set_path(&mut t, field, value.clone())
+                    .map_err(|m| format!("grid.\"{field}\": {m}"))?;
+            }
+        }
+        for field in spec.draw.keys() {
+            set_path(&mut t, field, toml::Value::Float(0.0))
+                .map_err(|m| format!("draw.\"{field}\": {m}"))?;
+        }
+    }
+    Ok(())
 }
 
 fn expand(spec: &SweepSpec) -> std::result::Result<Vec<Case>, String> {
@@ -317,4 +353,3 @@ fn expand(spec: &SweepSpec) -> std::result::Result<Vec<Case>, String> {
     }
     Ok(cases)
 }
-
