@@ -51,9 +51,12 @@ fn every_summary_key_is_in_the_reference() {
         panic!("a summary is an object");
     };
     let mut names: BTreeSet<String> = top.keys().cloned().collect();
-    // The parts of the nested objects, as `parent.part`.
+    // The parts of the nested objects, as `parent.part` (but the controller's parameters, which
+    // are the scenario's own fields, listed above).
     for (k, v) in &top {
-        if let Value::Object(inner) = v {
+        if let Value::Object(inner) = v
+            && k != "controller_parameters"
+        {
             names.extend(inner.keys().map(|i| format!("{k}.{i}")));
         }
     }

@@ -3,15 +3,18 @@
 
 use cdsim::Error;
 use cdsim::studies::baseline;
+use cdsim::studies::baseline::Entry;
 use cdsim_controller::controller::Mode;
+
+const CDS_CMS: Entry = Entry::Paper(Mode::CdsCms);
 
 fn check_scenario(name: &str) {
     let s = cdsim_suite::load(name);
     let file = baseline::baseline_path(&s.path, name);
     let base = baseline::load(&file, name).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(base.modes.len(), 3, "{name}: every mode has a baseline");
-    for (&mode, entry) in &base.modes {
-        let now = baseline::run_physics(&s, mode).unwrap();
+    for (mode, entry) in &base.modes {
+        let now = baseline::run_entry(&s, mode, &Default::default()).unwrap();
         let rows = baseline::compare(mode, entry, &now);
         assert!(
             rows.iter().all(|r| r.pass),
@@ -43,7 +46,7 @@ fn doubled_friction_fails_the_check() {
     let friction = s.spec().physics.friction;
     let s = cdsim_suite::edit(&s, &[("physics.friction", (2.0 * friction).into())]);
     let now = baseline::run_physics(&s, Mode::CdsCms).unwrap();
-    let rows = baseline::compare(Mode::CdsCms, &base.modes[&Mode::CdsCms], &now);
+    let rows = baseline::compare(&CDS_CMS, &base.modes[&CDS_CMS], &now);
     let failed: Vec<_> = rows
         .iter()
         .filter(|r| !r.pass)
@@ -129,7 +132,7 @@ fn a_float_level_change_of_representation_stays_within_tolerance() {
     let base = baseline::load(&baseline::baseline_path(&s.path, "hole_y"), "hole_y").unwrap();
     let s = cdsim_suite::edit(&s, &[("physics.length_unit", 1024.0.into())]);
     let now = baseline::run_physics(&s, Mode::CdsCms).unwrap();
-    let rows = baseline::compare(Mode::CdsCms, &base.modes[&Mode::CdsCms], &now);
+    let rows = baseline::compare(&CDS_CMS, &base.modes[&CDS_CMS], &now);
     assert!(rows.iter().all(|r| r.pass), "{}", baseline::table(&rows));
     // It is a real perturbation, not the same numbers.
     assert!(rows.iter().any(|r| r.now.to_bits() != r.baseline.to_bits()));

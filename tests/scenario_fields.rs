@@ -87,6 +87,7 @@ const CHANGES: &[Change] = &[
     change("object.hole_axis", "\"x\"", Kinematic),
     change("tool.flange_to_tool.xyz", "[0.0, 0.0, 0.097]", Report),
     change("tool.flange_to_tool.rpy", "[0.0, 0.0, 0.01]", Report),
+    change("controller.kind", "\"spiral_search\"", Kinematic),
     change("controller.mode", "\"fixed\"", Kinematic),
     change("controller.rate_hz", "500.0", Kinematic),
     change("controller.k_ps", "4.0", Kinematic),

@@ -66,6 +66,7 @@ pub mod ik;
 pub mod interface;
 pub mod kinematics;
 pub mod limits;
+pub mod spiral;
 pub mod stiffness;
 pub mod task_priority;
 pub mod types;

@@ -17,6 +17,7 @@
 //!
 //! [`run::RunJob`] is the one way to run a scenario; [`studies`] holds what is built on runs.
 
+pub mod cli;
 pub mod error;
 pub mod json_matrix;
 pub mod metrics;

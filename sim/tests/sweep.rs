@@ -27,6 +27,7 @@ fn opts(out: &Path, threads: usize, shard: Shard) -> SweepOptions {
         threads,
         recordings: Recordings::None,
         progress: false,
+        registry: Default::default(),
     }
 }
 
@@ -69,7 +70,7 @@ fn cases_are_variants_times_grid_times_samples_with_common_seeded_draws() {
     // The values are in the case's scenario, next to the [set] ones.
     let case7 = &s.validate().unwrap()[7];
     assert_eq!(case7.spec().physics.friction, 0.2);
-    assert_eq!(case7.spec().controller.mode.name(), "cms_only");
+    assert_eq!(case7.spec().controller.cds.mode.name(), "cms_only");
     assert_eq!(case7.spec().task.duration, 2.0);
     let drawn = |c: usize| number(&s.cases[c].params[2]);
     assert_eq!(case7.spec().task.hole_position_error[0], drawn(7));

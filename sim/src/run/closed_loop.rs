@@ -49,6 +49,9 @@ pub struct Run {
     pub k_desired: Matrix6,
     /// The paper's controller's mode the summary reports; `None` for another controller.
     pub mode: Option<Mode>,
+    /// The controller's parameters the summary reports (the paper's `[controller]` table as it
+    /// runs, another kind's `[controller.<kind>]`, or null for a controller object).
+    pub controller_parameters: serde_json::Value,
     /// Number of control ticks (default: `task.duration` at the control rate).
     pub steps: u64,
     /// The largest force the arms' springs can plausibly press with (N), see [`Run::force_bound`].
@@ -63,7 +66,7 @@ impl Run {
     /// controller (and sets the start stiffness every controller starts from).
     pub fn new(scenario: &Scenario, mode: Option<Mode>) -> Result<Self> {
         let cell = scenario.cell();
-        let mut config = scenario.spec().controller;
+        let mut config = scenario.spec().controller.cds;
         if let Some(mode) = mode {
             config.mode = mode;
         }
@@ -93,6 +96,8 @@ impl Run {
             object_position,
             k_desired,
             mode: Some(config.mode),
+            controller_parameters: serde_json::to_value(config)
+                .map_err(|e| Error::serialise(&scenario.path, "the controller's parameters", e))?,
             steps,
             force_bound_n,
             effort_limits,
@@ -101,7 +106,7 @@ impl Run {
 
     /// The control period (s): the scenario's `controller.rate_hz`, for every controller.
     pub fn dt(&self) -> f64 {
-        self.scenario.spec().controller.dt()
+        self.scenario.spec().controller.cds.dt()
     }
 
     /// Runs the loop on `plant` with `controller`, every tick shown to `observers` in order.
@@ -114,7 +119,7 @@ impl Run {
         observers: &mut [&mut dyn Observer],
     ) -> Summary {
         let dt = self.dt();
-        let rate_hz = self.scenario.spec().controller.rate_hz;
+        let rate_hz = self.scenario.spec().controller.cds.rate_hz;
         let task = &self.scenario.spec().task;
         let start = plant.sample();
         let mut control = ControlMetrics::new(
@@ -140,14 +145,27 @@ impl Run {
         let mut asked_ignored = false;
         'ticks: for step in 0..self.steps {
             let t_control = step as f64 * dt;
-            let command = match controller
-                .tick(&measured.measurement(t_control))
-                .map_err(|e| e.to_string())
-                .and_then(|c| {
-                    c.check(&self.effort_limits)
-                        .map(|()| c)
-                        .map_err(|e| e.to_string())
-                }) {
+            // A controller that panics ends the run like one that errs: the summary and the
+            // recording so far are kept.
+            let ticked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                controller.tick(&measured.measurement(t_control))
+            }))
+            .unwrap_or_else(|panic| {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "a panic".into());
+                Err(cdsim_controller::Error::Invalid {
+                    field: "controller".into(),
+                    message: format!("it panicked: {what}"),
+                })
+            });
+            let command = match ticked.map_err(|e| e.to_string()).and_then(|c| {
+                c.check(&self.effort_limits)
+                    .map(|()| c)
+                    .map_err(|e| e.to_string())
+            }) {
                 Ok(command) => command,
                 Err(e) => {
                     error = Some(format!("controller at t = {t_control:.4} s: {e}"));
@@ -228,6 +246,7 @@ impl Run {
             scenario: self.scenario.spec().name.clone(),
             description: self.scenario.spec().description.clone(),
             controller: controller.name().to_owned(),
+            controller_parameters: self.controller_parameters.clone(),
             mode: self.mode,
             plant: plant_kind,
             rate_hz,

@@ -64,7 +64,7 @@ impl RunCost {
     /// As [`Self::of`] with other coefficients.
     pub fn with(scenario: &Scenario, plant: PlantKind, c: &Calibration) -> Self {
         let spec = scenario.spec();
-        let ticks = (spec.task.duration * spec.controller.rate_hz)
+        let ticks = (spec.task.duration * spec.controller.cds.rate_hz)
             .ceil()
             .max(0.0) as u64;
         let (physics_steps, block_pieces) = match plant {
@@ -112,7 +112,7 @@ impl RunCost {
                 self.estimate_s / 60.0,
                 self.ticks,
                 s.task.duration,
-                s.controller.rate_hz,
+                s.controller.cds.rate_hz,
                 self.physics_steps,
                 s.physics.substeps,
                 self.block_pieces,

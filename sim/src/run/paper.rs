@@ -29,7 +29,7 @@ impl PaperController {
     /// scenario's `controller.mode`).
     pub fn new(scenario: &Scenario, mode: Option<Mode>) -> Result<Self> {
         let cell = scenario.cell();
-        let mut config = scenario.spec().controller;
+        let mut config = scenario.spec().controller.cds;
         if let Some(mode) = mode {
             config.mode = mode;
         }
@@ -63,6 +63,16 @@ impl PaperController {
     /// The mode it runs in.
     pub fn mode(&self) -> Mode {
         self.cds.config().mode
+    }
+
+    /// Where the object is held (world, m).
+    pub fn object_position(&self) -> nalgebra::Vector3<f64> {
+        self.object_position
+    }
+
+    /// K_des (Σ_obj).
+    pub fn k_desired(&self) -> &Matrix6 {
+        &self.k_desired
     }
 
     /// The last tick's whole output (commands and diagnostics).

@@ -22,6 +22,7 @@ use crate::error::{Error, Result};
 use crate::physics::PhysicsPlant;
 use crate::record::{Recorder, RecorderOptions};
 use crate::run::closed_loop::Run;
+use crate::run::controllers::Registry;
 use crate::run::cost::{DEFAULT_MAX_MINUTES, RunCost};
 use crate::run::interrupt::Interrupt;
 use crate::run::kinematic::KinematicPlant;
@@ -40,8 +41,11 @@ pub struct RunJob<'a> {
     /// The paper's controller's mode (default: the scenario's); every controller starts from the
     /// start stiffness of this mode.
     pub mode: Option<Mode>,
-    /// Another controller than the paper's.
+    /// A controller object to run instead of the scenario's `controller.kind`.
     pub controller: Option<Box<dyn Controller + 'a>>,
+    /// The controller kinds the scenario's `controller.kind` is looked up in (default: the
+    /// built-in ones).
+    pub registry: Option<&'a Registry>,
     /// Run this many control ticks instead of `task.duration`'s.
     pub steps: Option<u64>,
     /// Where the summary JSON goes.
@@ -68,6 +72,7 @@ impl Default for RunJob<'_> {
             plant: PlantKind::Physics,
             mode: None,
             controller: None,
+            registry: None,
             steps: None,
             summary: None,
             recording: None,
@@ -99,6 +104,12 @@ impl<'a> RunJob<'a> {
     /// `controller` instead of the paper's.
     pub fn controller(mut self, controller: impl Controller + 'a) -> Self {
         self.controller = Some(Box::new(controller));
+        self
+    }
+
+    /// Looks the scenario's `controller.kind` up in `registry`.
+    pub fn registry(mut self, registry: &'a Registry) -> Self {
+        self.registry = Some(registry);
         self
     }
 
@@ -233,19 +244,38 @@ impl<'a> RunJob<'a> {
         RunCost::of(scenario, self.plant)
             .for_steps(run.steps)
             .check(scenario, self.max_minutes)?;
+        let builtin;
+        let registry = match self.registry {
+            Some(r) => r,
+            None => {
+                builtin = Registry::builtin();
+                &builtin
+            }
+        };
         let mut controller: Box<dyn Controller + 'a> = match self.controller {
             Some(c) => {
                 run.mode = None;
+                run.controller_parameters = serde_json::Value::Null;
                 c
             }
-            None => Box::new(PaperController::new(scenario, self.mode)?),
+            None => {
+                let spec = &scenario.spec().controller;
+                if spec.kind != PaperController::NAME {
+                    run.mode = None;
+                    let table = spec.params.get(&spec.kind).cloned().unwrap_or_default();
+                    run.controller_parameters = serde_json::to_value(table).map_err(|e| {
+                        Error::serialise(&scenario.path, "the controller's parameters", e)
+                    })?;
+                }
+                registry.build(scenario, self.mode)?
+            }
         };
         let mut recorder = match &self.recording {
             None => None,
             Some(p) => Some(Recorder::create(
                 p,
                 scenario,
-                scenario.spec().controller.rate_hz,
+                scenario.spec().controller.cds.rate_hz,
                 run.k_desired,
                 self.recorder,
             )?),

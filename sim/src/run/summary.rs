@@ -67,6 +67,10 @@ pub struct Summary {
     pub controller: String,
     /// The paper's controller's mode; `None` for another controller.
     pub mode: Option<Mode>,
+    /// The controller's parameters: the paper's `[controller]` table as it ran, another kind's
+    /// `[controller.<kind>]` table, null for a controller object.
+    #[serde(default)]
+    pub controller_parameters: serde_json::Value,
     /// `kinematic` (exact integration of the commands) or `physics`.
     pub plant: PlantKind,
     pub duration_s: f64,
@@ -158,18 +162,21 @@ impl Summary {
             0.005,
             0.0,
         ));
-        m.push(RegressionMetric::new(
-            "k_cms1_final",
-            self.k_cms_final[0],
-            0.0,
-            0.02,
-        ));
-        m.push(RegressionMetric::new(
-            "k_cms2_final",
-            self.k_cms_final[1],
-            0.0,
-            0.02,
-        ));
+        // A controller without common mode stiffnesses has none to pin.
+        if self.k_cms_final.iter().all(|k| k.is_finite()) {
+            m.push(RegressionMetric::new(
+                "k_cms1_final",
+                self.k_cms_final[0],
+                0.0,
+                0.02,
+            ));
+            m.push(RegressionMetric::new(
+                "k_cms2_final",
+                self.k_cms_final[1],
+                0.0,
+                0.02,
+            ));
+        }
         m
     }
 }
@@ -355,6 +362,7 @@ pub struct RunInfo {
     pub scenario: String,
     pub description: String,
     pub controller: String,
+    pub controller_parameters: serde_json::Value,
     pub mode: Option<Mode>,
     pub plant: PlantKind,
     pub rate_hz: f64,
@@ -383,6 +391,7 @@ impl Summary {
             scenario: info.scenario.clone(),
             description: info.description.clone(),
             controller: info.controller.clone(),
+            controller_parameters: info.controller_parameters.clone(),
             mode: info.mode,
             plant: info.plant,
             duration_s,

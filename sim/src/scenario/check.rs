@@ -54,9 +54,9 @@ impl ScenarioSpec {
             .flange_to_object
             .check("object.flange_to_object")?;
         self.tool.flange_to_tool.check("tool.flange_to_tool")?;
-        check_controller(&self.controller, &self.joint_stiffness())?;
+        check_controller(&self.controller.cds, &self.joint_stiffness())?;
         self.stiffness.matrix()?;
-        self.task.check(self.controller.rate_hz)?;
+        self.task.check(self.controller.cds.rate_hz)?;
         self.physics.check()?;
         check_geometry(&self.peg, &self.hole)?;
         // A stroke that ends short of the completion depth can never succeed.

@@ -330,7 +330,7 @@ pub struct ScenarioSpec {
     pub object: ObjectSpec,
     pub tool: ToolSpec,
     #[serde(default)]
-    pub controller: ControllerConfig,
+    pub controller: ControllerSpec,
     pub stiffness: StiffnessSpec,
     #[serde(default)]
     pub task: TaskSpec,
@@ -340,4 +340,76 @@ pub struct ScenarioSpec {
     pub peg: PegSpec,
     #[serde(default)]
     pub hole: HoleSpec,
+}
+
+/// `[controller]`: which controller runs (`kind`, default `cds`: the paper's), the paper's
+/// controller's gains (every field of [`ControllerConfig`]; its `rate_hz` is the cell's control
+/// rate for every controller) and, as sub-tables `[controller.<kind>]`, each other kind's own
+/// parameters, which that kind's constructor checks
+/// ([`crate::run::controllers::Registration`]).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(try_from = "toml::Table")]
+pub struct ControllerSpec {
+    /// The registered kind that runs.
+    pub kind: String,
+    /// The paper's controller's table (and the control rate).
+    pub cds: ControllerConfig,
+    /// `[controller.<kind>]` tables, by kind.
+    pub params: std::collections::BTreeMap<String, toml::Table>,
+}
+
+impl Default for ControllerSpec {
+    fn default() -> Self {
+        Self {
+            kind: "cds".into(),
+            cds: ControllerConfig::default(),
+            params: Default::default(),
+        }
+    }
+}
+
+impl TryFrom<toml::Table> for ControllerSpec {
+    type Error = String;
+
+    fn try_from(mut t: toml::Table) -> Result<Self, String> {
+        let kind = match t.remove("kind") {
+            None => "cds".to_owned(),
+            Some(toml::Value::String(s)) => s,
+            Some(v) => return Err(format!("controller.kind: expected a string, got {v}")),
+        };
+        // The paper's table has no table-valued field: every sub-table is a kind's parameters.
+        let kinds: Vec<String> = t
+            .iter()
+            .filter(|(_, v)| v.is_table())
+            .map(|(k, _)| k.clone())
+            .collect();
+        let mut params = std::collections::BTreeMap::new();
+        for k in kinds {
+            if let Some(toml::Value::Table(p)) = t.remove(&k) {
+                params.insert(k, p);
+            }
+        }
+        let cds =
+            ControllerConfig::deserialize(toml::Value::Table(t)).map_err(|e| e.to_string())?;
+        Ok(Self { kind, cds, params })
+    }
+}
+
+impl Serialize for ControllerSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Flat<'a> {
+            kind: &'a str,
+            #[serde(flatten)]
+            cds: &'a ControllerConfig,
+            #[serde(flatten)]
+            params: &'a std::collections::BTreeMap<String, toml::Table>,
+        }
+        Flat {
+            kind: &self.kind,
+            cds: &self.cds,
+            params: &self.params,
+        }
+        .serialize(s)
+    }
 }

@@ -16,6 +16,8 @@ use cdsim_controller::controller::Mode;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::run::controllers::Registry;
+use crate::run::paper::PaperController;
 use crate::run::runner::{RunJob, completed};
 use crate::run::summary::Summary;
 use crate::scenario::loaded::Scenario;
@@ -27,6 +29,8 @@ pub const FORMAT: u32 = 1;
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Metric {
+    /// NaN (`null`) for a metric the run did not reach (no insertion: no time to insert).
+    #[serde(deserialize_with = "crate::json_matrix::nan_as_null::number")]
     pub value: f64,
     /// Absolute tolerance (the metric's unit).
     pub abs: f64,
@@ -38,6 +42,57 @@ impl Metric {
     /// Whether `now` is within tolerance.
     pub fn passes(&self, now: f64) -> bool {
         (now - self.value).abs() <= self.abs + self.rel * self.value.abs()
+    }
+}
+
+/// What a baseline entry ran: the paper's controller in a mode, or another registered
+/// controller kind (`[controller] kind`); written as its name (`cds_cms`, `spiral_search`).
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Entry {
+    Paper(Mode),
+    Kind(String),
+}
+
+impl Entry {
+    /// `cds_cms`, `cms_only`, `fixed`, or the kind's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Entry::Paper(m) => m.name(),
+            Entry::Kind(k) => k,
+        }
+    }
+
+    /// The entries a scenario's baseline has by default: the paper's three modes, or its own
+    /// kind.
+    pub fn of(scenario: &Scenario) -> Vec<Entry> {
+        let kind = &scenario.spec().controller.kind;
+        if kind == PaperController::NAME {
+            Mode::ALL.into_iter().map(Entry::Paper).collect()
+        } else {
+            vec![Entry::Kind(kind.clone())]
+        }
+    }
+}
+
+impl std::fmt::Display for Entry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for Entry {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Entry {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Ok(match name.parse::<Mode>() {
+            Ok(m) => Entry::Paper(m),
+            Err(_) => Entry::Kind(name),
+        })
     }
 }
 
@@ -59,8 +114,8 @@ pub struct BaselineFile {
     pub rapier_version: String,
     /// The scenario settings that produced them (the scenario file as parsed).
     pub settings: serde_json::Value,
-    /// Keyed by mode (`cds_cms`, `cms_only`, `fixed`).
-    pub modes: BTreeMap<Mode, ModeBaseline>,
+    /// Keyed by mode (`cds_cms`, `cms_only`, `fixed`) or controller kind.
+    pub modes: BTreeMap<Entry, ModeBaseline>,
 }
 
 /// The baseline entry for a summary, with the tolerances its metrics declare.
@@ -123,6 +178,18 @@ pub fn load(path: &Path, scenario: &str) -> Result<BaselineFile> {
         return Err(unusable(path, scenario, "malformed baseline (no modes)"));
     }
     for (mode, entry) in &file.modes {
+        if let Entry::Kind(k) = mode
+            && (k == PaperController::NAME || k.is_empty())
+        {
+            return Err(unusable(
+                path,
+                scenario,
+                &format!(
+                    "malformed baseline (unknown mode `{k}`; the paper's controller is entered by its mode: {})",
+                    Mode::ALL.map(Mode::name).join(", ")
+                ),
+            ));
+        }
         if entry.metrics.is_empty() {
             return Err(unusable(
                 path,
@@ -174,7 +241,7 @@ pub struct CheckRow {
 }
 
 /// Compares a summary with a mode's baseline.
-pub fn compare(mode: Mode, base: &ModeBaseline, now: &Summary) -> Vec<CheckRow> {
+pub fn compare(mode: &Entry, base: &ModeBaseline, now: &Summary) -> Vec<CheckRow> {
     let success = now.physics.as_ref().is_some_and(|p| p.success);
     let m: BTreeMap<&str, f64> = now
         .regression_metrics()
@@ -228,7 +295,29 @@ pub fn table(rows: &[CheckRow]) -> String {
 /// Runs `scenario` in the physics with `mode` (no recording) and returns its summary; a run that
 /// stopped early is an error.
 pub fn run_physics(scenario: &Scenario, mode: Mode) -> Result<Summary> {
-    completed(RunJob::default().mode(mode), scenario, mode.name())
+    run_entry(scenario, &Entry::Paper(mode), &Registry::builtin())
+}
+
+/// Runs `entry` of `scenario` in the physics (the paper's controller in its mode, or the
+/// scenario's own controller kind from `registry`); a run that stopped early is an error.
+pub fn run_entry(scenario: &Scenario, entry: &Entry, registry: &Registry) -> Result<Summary> {
+    let job = RunJob::default().registry(registry);
+    match entry {
+        Entry::Paper(mode) => {
+            let paper = scenario.with(&[("controller.kind", PaperController::NAME.into())])?;
+            completed(job.mode(*mode), &paper, mode.name())
+        }
+        Entry::Kind(kind) if *kind == scenario.spec().controller.kind => {
+            completed(job, scenario, kind)
+        }
+        Entry::Kind(kind) => Err(Error::Request {
+            path: scenario.path.clone(),
+            message: format!(
+                "the baseline has `{kind}`, the scenario runs controller.kind = `{}`",
+                scenario.spec().controller.kind
+            ),
+        }),
+    }
 }
 
 /// The `fixed` baseline of the comparison: the scenario's K_J profile scaled so that the start's
@@ -290,10 +379,19 @@ fn stdout_error(cause: std::io::Error) -> Error {
 
 /// `cdsim bless`: fresh physics runs of `modes` (all when empty) rewrite each scenario's
 /// baseline, printing to `out` what changed.
-pub fn bless(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<()> {
-    let modes: &[Mode] = if modes.is_empty() { &Mode::ALL } else { modes };
+pub fn bless(
+    paths: &[PathBuf],
+    modes: &[Mode],
+    registry: &Registry,
+    out: &mut dyn Write,
+) -> Result<()> {
     for path in paths {
         let scenario = Scenario::load(path)?;
+        let modes: Vec<Entry> = if modes.is_empty() {
+            Entry::of(&scenario)
+        } else {
+            modes.iter().map(|m| Entry::Paper(*m)).collect()
+        };
         let name = scenario.spec().name.clone();
         let file = baseline_path(path, &name);
         let old = load(&file, &path.display().to_string()).ok();
@@ -306,12 +404,12 @@ pub fn bless(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<(
             settings,
             modes: old.as_ref().map(|o| o.modes.clone()).unwrap_or_default(),
         };
-        for &mode in modes {
-            let summary = run_physics(&scenario, mode)?;
+        for mode in modes {
+            let summary = run_entry(&scenario, &mode, registry)?;
             let entry = mode_baseline(&summary);
             let report = match old.as_ref().and_then(|o| o.modes.get(&mode)) {
                 Some(prev) => {
-                    let changed: Vec<_> = compare(mode, prev, &summary)
+                    let changed: Vec<_> = compare(&mode, prev, &summary)
                         .into_iter()
                         .filter(|r| r.now.to_bits() != r.baseline.to_bits())
                         .collect();
@@ -345,7 +443,12 @@ pub fn bless(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<(
 /// `cdsim check`: fresh physics runs against each scenario's baseline (the `modes` given, or every
 /// mode in the baseline); prints a line per mode and a table per failure; the error lists every
 /// scenario and mode past tolerance.
-pub fn check(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<()> {
+pub fn check(
+    paths: &[PathBuf],
+    modes: &[Mode],
+    registry: &Registry,
+    out: &mut dyn Write,
+) -> Result<()> {
     let mut failed = Vec::new();
     for path in paths {
         let scenario = Scenario::load(path)?;
@@ -353,13 +456,10 @@ pub fn check(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<(
         let file = baseline_path(path, &name);
         let shown = path.display().to_string();
         let base = load(&file, &shown)?;
-        let wanted: Vec<Mode> = if modes.is_empty() {
-            Mode::ALL
-                .into_iter()
-                .filter(|m| base.modes.contains_key(m))
-                .collect()
+        let wanted: Vec<Entry> = if modes.is_empty() {
+            base.modes.keys().cloned().collect()
         } else {
-            modes.to_vec()
+            modes.iter().map(|m| Entry::Paper(*m)).collect()
         };
         for mode in wanted {
             let entry = base.modes.get(&mode).ok_or_else(|| Error::Baseline {
@@ -368,8 +468,8 @@ pub fn check(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<(
                     "no `{mode}` entry; bless it with `cdsim bless {shown} --mode {mode}`"
                 ),
             })?;
-            let summary = run_physics(&scenario, mode)?;
-            let rows = compare(mode, entry, &summary);
+            let summary = run_entry(&scenario, &mode, registry)?;
+            let rows = compare(&mode, entry, &summary);
             let bad = rows.iter().filter(|r| !r.pass).count();
             let mut report = if bad == 0 {
                 format!("{name} {mode}: ok\n")
@@ -399,30 +499,52 @@ pub fn check(paths: &[PathBuf], modes: &[Mode], out: &mut dyn Write) -> Result<(
 pub fn compare_modes(
     paths: &[PathBuf],
     summaries: Option<&Path>,
+    registry: &Registry,
     out: &mut dyn Write,
 ) -> Result<()> {
     let header = "| scenario | mode | e_K final | success | jammed | time to insert (s) | peak lateral force (N) | peak axial force (N) |\n|---|---|---|---|---|---|---|---|\n";
     out.write_all(header.as_bytes()).map_err(stdout_error)?;
     for path in paths {
         let scenario = Scenario::load(path)?;
+        let kind = scenario.spec().controller.kind.clone();
         let runs = [
-            ("cds_cms", "cds_cms", scenario.clone(), Mode::CdsCms),
-            ("cms_only", "cms_only", scenario.clone(), Mode::CmsOnly),
+            (
+                "cds_cms",
+                "cds_cms",
+                scenario.clone(),
+                Entry::Paper(Mode::CdsCms),
+            ),
+            (
+                "cms_only",
+                "cms_only",
+                scenario.clone(),
+                Entry::Paper(Mode::CmsOnly),
+            ),
             (
                 "fixed (same trace)",
                 "fixed_same_trace",
                 same_trace_fixed(&scenario)?,
-                Mode::Fixed,
+                Entry::Paper(Mode::Fixed),
             ),
             (
                 "isotropic (K_des axial in every direction)",
                 "isotropic",
                 isotropic(&scenario)?,
-                Mode::CdsCms,
+                Entry::Paper(Mode::CdsCms),
             ),
-        ];
-        for (label, file_label, s, mode) in runs {
-            let r = run_physics(&s, mode)?;
+        ]
+        .into_iter()
+        // The scenario's own controller kind, when it is not the paper's.
+        .chain((kind != PaperController::NAME).then(|| {
+            (
+                kind.as_str(),
+                kind.as_str(),
+                scenario.clone(),
+                Entry::Kind(kind.clone()),
+            )
+        }));
+        for (label, file_label, s, entry) in runs {
+            let r = run_entry(&s, &entry, registry)?;
             if let Some(dir) = summaries {
                 r.write(&dir.join(format!("{}_{file_label}.json", scenario.spec().name)))?;
             }

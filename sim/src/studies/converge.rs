@@ -113,7 +113,7 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
         "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | probe-stiffness error | F/T vs K_c·Δx | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     .map_err(io)?;
-    let mode = scenario.spec().controller.mode;
+    let mode = scenario.spec().controller.cds.mode;
     // Every value is checked before the first run.
     let variants: Vec<Vec<Scenario>> = study
         .axes

@@ -149,7 +149,7 @@ pub fn optimise(
         .trajectory(&s0.t_obj_tool)
         .sample(scenario.spec().task.duration)
         .pose;
-    let config: ControllerConfig = scenario.spec().controller;
+    let config: ControllerConfig = scenario.spec().controller.cds;
     let k0 = scenario.joint_stiffness();
     let cms = config.cms_profile(&k0).map_err(|cause| Error::Field {
         path: scenario.path.clone(),

@@ -71,7 +71,7 @@ pub fn probe_stiffness(
         path: scenario.path.clone(),
         message,
     };
-    let dt = scenario.spec().controller.dt();
+    let dt = scenario.spec().controller.cds.dt();
     let duration = scenario.spec().task.duration;
     if at_time.is_nan() || at_time < 0.0 || at_time > duration {
         return Err(request(format!(
@@ -223,7 +223,7 @@ pub fn pressed_on_the_bottom(scenario: &Scenario) -> Result<PressedCheck> {
     // `fixed`: K_J stays the scenario's.
     let k = s.joint_stiffness();
     let (mut measured, mut predicted, mut n) = (Vector3::zeros(), Vector3::zeros(), 0.0);
-    let steps = (s.spec().task.duration / s.spec().controller.dt()).round() as u64;
+    let steps = (s.spec().task.duration / s.spec().controller.cds.dt()).round() as u64;
     let mut last_200 = |tick: &Tick, out: &TickOutput, sample: &Sample| -> Result<()> {
         if tick.step + 200 < steps {
             return Ok(());

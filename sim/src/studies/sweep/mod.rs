@@ -118,6 +118,8 @@ pub struct SweepOptions {
     pub threads: usize,
     pub recordings: Recordings,
     pub progress: bool,
+    /// The controller kinds a case's `controller.kind` is looked up in.
+    pub registry: crate::run::controllers::Registry,
 }
 
 /// What `DIR/sweep.json` records: enough to refuse resuming or merging a different sweep.
@@ -182,8 +184,18 @@ fn io<'a>(path: &'a Path, what: &'static str) -> impl Fn(std::io::Error) -> Erro
 /// Runs (or resumes) a sweep into `opts.out`.
 pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     let t0 = std::time::Instant::now();
-    // Every case is checked before any runs.
+    // Every case is checked before any runs, its controller kind too.
     let scenarios = sweep.validate()?;
+    for (case, s) in sweep.cases.iter().zip(&scenarios) {
+        opts.registry.check(s).map_err(|e| Error::Parse {
+            path: sweep.path.clone(),
+            message: format!(
+                "case {} ({}): {e}",
+                case.index,
+                spec::describe(&case.params)
+            ),
+        })?;
+    }
     let dir = &opts.out;
     std::fs::create_dir_all(dir).map_err(io(dir, "cannot create the output folder"))?;
     let manifest = Manifest {
@@ -332,6 +344,7 @@ fn run_case(
     let rrd = |i: usize| opts.out.join("rrd").join(format!("case-{i:05}.rrd"));
     let job = || {
         RunJob::new(PlantKind::Physics)
+            .registry(&opts.registry)
             .interrupt(interrupt.clone())
             .max_minutes(f64::INFINITY)
     };

@@ -1,0 +1,495 @@
+//! The `cdsim` command line: parses the arguments and calls the library. [`main_with`] is the
+//! whole CLI for a binary that registers its own controller kinds (`examples/own_controller`).
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use crate::record::RecorderOptions;
+use crate::run::{PlantKind, Registration, Registry, RunJob};
+use crate::scenario::Scenario;
+use crate::studies::baseline;
+use crate::studies::inspect::{InspectReport, Overrides};
+use anyhow::Result;
+use cdsim_controller::controller::Mode;
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "cdsim",
+    version,
+    about = "Dual-arm CDS/CMS stiffness control testbed"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario in closed loop and summarise it.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Integrate the commanded joint velocities exactly instead of simulating physics.
+        #[arg(long)]
+        kinematic: bool,
+        /// Controller mode (overrides the scenario's `controller.mode`): cds_cms, cms_only, fixed.
+        #[arg(long)]
+        mode: Option<Mode>,
+        /// Write the summary JSON here.
+        #[arg(long)]
+        summary: Option<PathBuf>,
+        /// Write the Rerun recording here (default: next to the summary, else out/<name>.rrd).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Do not record.
+        #[arg(long, conflicts_with = "out")]
+        no_record: bool,
+        /// Recording rate of poses, ellipsoids and metrics (Hz).
+        #[arg(long, default_value_t = 100.0)]
+        record_rate: f64,
+        /// Record contacts and forces at every control tick.
+        #[arg(long)]
+        record_forces_every_step: bool,
+        /// Refuse a run estimated above this many minutes of compute (the estimate is printed
+        /// by `cdsim inspect`).
+        #[arg(long, default_value_t = crate::run::cost::DEFAULT_MAX_MINUTES)]
+        max_minutes: f64,
+    },
+    /// Measure the realised relative stiffness in the physics and compare it with Eq. 3.
+    ProbeStiffness {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Freeze the controller's commands at this time of the run (s); the peg must be out of
+        /// contact then.
+        #[arg(long, default_value_t = 0.0)]
+        at_time: f64,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Rewrite the contact-force baselines of scenarios from fresh physics runs.
+    Bless {
+        /// Scenario files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Modes to bless (default: all three).
+        #[arg(long)]
+        mode: Vec<Mode>,
+    },
+    /// Compare fresh physics runs with their baselines; exit ≠ 0 on any difference past tolerance.
+    Check {
+        /// Scenario files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Modes to check (default: every mode in the baseline).
+        #[arg(long)]
+        mode: Vec<Mode>,
+    },
+    /// The paper's claim made physical: cds_cms vs cms_only vs fixed (same trace) as a table.
+    Compare {
+        /// Scenario files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Also write each run's summary JSON into this folder.
+        #[arg(long)]
+        summaries: Option<PathBuf>,
+    },
+    /// How the contact metrics move with the physics' resolution (substeps, prediction distance,
+    /// contact stiffness), one setting at a time, each against its finest value.
+    Converge {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Substeps per control tick to try (the last is the reference).
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 4, 8, 16])]
+        substeps: Vec<usize>,
+        /// Contact prediction distances to try, m (the last is the reference).
+        #[arg(long, value_delimiter = ',', default_values_t = [0.0005, 0.001, 0.002, 0.004])]
+        prediction: Vec<f64>,
+        /// Contact natural frequencies to try, Hz (the last is the reference).
+        #[arg(long, value_delimiter = ',', default_values_t = [120.0, 240.0, 480.0, 960.0])]
+        contact_hz: Vec<f64>,
+        /// Also write the rows as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// Run a scenario over a grid and random draws of its fields, every case in the physics on
+    /// all cores; `cdsim sweep merge` joins shards.
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
+        #[command(flatten)]
+        args: Option<SweepArgs>,
+    },
+    /// The smallest e_K the cell reaches with every joint within a budget of its start, the task
+    /// held (offline, multi-start Nelder–Mead): the bound for the online controller's front.
+    OptimisePosture {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Largest change of any joint from its start (degrees).
+        #[arg(long)]
+        budget: f64,
+        /// Optimisation starts (the start posture, then seeded random ones).
+        #[arg(long, default_value_t = 12)]
+        starts: usize,
+        /// Seed of the random starts.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Also write the scenario with the optimum as its start (q_init, joint_stiffness) here.
+        #[arg(long)]
+        write_start: Option<PathBuf>,
+    },
+    /// Plot a sweep's results (DIR/plots/*.png and *.svg); with --front, the naturalness front
+    /// of several posture sweeps (assets/sweeps/posture_front_*.toml) in one picture.
+    Plot {
+        /// Sweep output folders (one, or one per experiment with --front).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Draw e_K against posture change into FRONT.png and FRONT.svg.
+        #[arg(long)]
+        front: Option<PathBuf>,
+    },
+    /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
+    Inspect {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Arm A joint angles, 7 values in rad (default: the scenario's q_init).
+        #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true)]
+        q_a: Option<Vec<f64>>,
+        /// Arm B joint angles, 7 values in rad.
+        #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true)]
+        q_b: Option<Vec<f64>>,
+        /// Joint stiffness of both arms, 14 values in N·m/rad (arm A then arm B).
+        #[arg(long, num_args = 1.., value_delimiter = ',', allow_negative_numbers = true)]
+        k_joint: Option<Vec<f64>>,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// Sweep file (TOML).
+    file: PathBuf,
+    /// Output folder: results.parquet, results.csv, summaries.jsonl, sweep.json (re-running
+    /// into it resumes).
+    #[arg(long)]
+    out: PathBuf,
+    /// Run every N-th case from I (0 ≤ I < N). Without it, a Slurm array task or a Kubernetes
+    /// Indexed Job shards itself from its environment.
+    #[arg(long)]
+    shard: Option<String>,
+    /// The number of shards when only the index comes from the environment (a Kubernetes
+    /// Indexed Job's `completions`).
+    #[arg(long)]
+    shards: Option<usize>,
+    /// Worker threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Which cases keep a recording in OUT/rrd/.
+    #[arg(long, value_enum, default_value_t = crate::studies::sweep::Recordings::None)]
+    record: crate::studies::sweep::Recordings,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Join the outputs of a sweep's shards into one table.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the merged table goes.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn sweep(args: SweepArgs, registry: &Registry) -> Result<()> {
+    use crate::studies::sweep::{self, Shard, SweepOptions};
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s).map_err(anyhow::Error::msg)?,
+        None => Shard::from_env(|k| std::env::var(k).ok(), args.shards)
+            .map_err(anyhow::Error::msg)?
+            .unwrap_or(Shard::ALL),
+    };
+    let loaded = sweep::Sweep::load(&args.file)?;
+    eprintln!(
+        "{}: {} cases; shard {}/{}",
+        args.file.display(),
+        loaded.cases.len(),
+        shard.index,
+        shard.count
+    );
+    let report = sweep::run(
+        &loaded,
+        &SweepOptions {
+            out: args.out.clone(),
+            shard,
+            threads: args.threads,
+            recordings: args.record,
+            progress: true,
+            registry: registry.clone(),
+        },
+    )?;
+    emit(&format!(
+        "{} cases in this shard: {} resumed, {} run now, {} failed (insertion or run) in {:.1} s\nresults: {}\n",
+        report.cases_in_shard,
+        report.resumed,
+        report.ran,
+        report.failed,
+        report.wall_time_s,
+        args.out.display()
+    ))?;
+    if let Some(signal) = report.interrupted {
+        return Err(anyhow::Error::new(Interrupted(
+            signal.exit_code(),
+            format!(
+                "{}: interrupted; the finished cases are kept, run the same command to resume",
+                args.file.display()
+            ),
+        )));
+    }
+    Ok(())
+}
+
+fn dispatch(command: Command, registry: &Registry) -> Result<()> {
+    match command {
+        Command::Run {
+            scenario,
+            kinematic,
+            mode,
+            summary,
+            out,
+            no_record,
+            record_rate,
+            record_forces_every_step,
+            max_minutes,
+        } => {
+            if !(record_rate > 0.0 && record_rate.is_finite()) {
+                anyhow::bail!("--record-rate must be > 0, got {record_rate}");
+            }
+            if max_minutes.is_nan() || max_minutes <= 0.0 {
+                anyhow::bail!("--max-minutes must be > 0, got {max_minutes}");
+            }
+            let loaded = Scenario::load(&scenario)?;
+            let recording = (!no_record).then(|| {
+                out.unwrap_or_else(|| RunJob::default_recording(summary.as_ref(), &loaded))
+            });
+            let job = RunJob {
+                plant: if kinematic {
+                    PlantKind::Kinematic
+                } else {
+                    PlantKind::Physics
+                },
+                mode,
+                summary,
+                recording: recording.clone(),
+                recorder: RecorderOptions {
+                    rate_hz: record_rate,
+                    forces_every_step: record_forces_every_step,
+                    ..Default::default()
+                },
+                progress: !kinematic,
+                interruptible: true,
+                max_minutes,
+                registry: Some(registry),
+                ..Default::default()
+            };
+            let s = job.execute(&loaded)?;
+            let mut text = s.to_string();
+            if let Some(p) = &recording {
+                text.push_str(&format!("  {:<28} {}\n", "recording", p.display()));
+            }
+            emit(&text)?;
+            if let Some(e) = &s.error {
+                let message = format!("{}: {e}", scenario.display());
+                if let Some(signal) = s.stop.signal() {
+                    // 128 + the signal, as a shell reports a process it killed.
+                    return Err(anyhow::Error::new(Interrupted(signal.exit_code(), message)));
+                }
+                anyhow::bail!(message);
+            }
+        }
+        Command::ProbeStiffness {
+            scenario,
+            at_time,
+            json,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let r = crate::studies::probe::probe_stiffness(&s, at_time, &Default::default())?;
+            if json {
+                emit(&(serde_json::to_string_pretty(&r)? + "\n"))?;
+            } else {
+                emit(&r.to_string())?;
+            }
+        }
+        Command::Bless { scenarios, mode } => {
+            baseline::bless(&scenarios, &mode, registry, &mut std::io::stdout())?
+        }
+        Command::Check { scenarios, mode } => {
+            baseline::check(&scenarios, &mode, registry, &mut std::io::stdout())?
+        }
+        Command::Compare {
+            scenarios,
+            summaries,
+        } => baseline::compare_modes(
+            &scenarios,
+            summaries.as_deref(),
+            registry,
+            &mut std::io::stdout(),
+        )?,
+        Command::Converge {
+            scenario,
+            substeps,
+            prediction,
+            contact_hz,
+            json,
+        } => {
+            use crate::studies::converge::{Knob, Study};
+            let s = Scenario::load(&scenario)?;
+            let study = Study {
+                axes: vec![
+                    (Knob::Substeps, substeps.iter().map(|&n| n as f64).collect()),
+                    (Knob::PredictionDistance, prediction),
+                    (Knob::ContactFrequency, contact_hz),
+                ]
+                .into_iter()
+                .filter(|(_, v)| !v.is_empty())
+                .collect(),
+            };
+            let rows = crate::studies::converge::run(&s, &study, &mut std::io::stdout())?;
+            if let Some(p) = json {
+                std::fs::write(&p, serde_json::to_string_pretty(&rows)? + "\n")
+                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
+            }
+        }
+        Command::Sweep { action, args } => match (action, args) {
+            (Some(SweepAction::Merge { dirs, out }), _) => {
+                let (records, missing) = crate::studies::sweep::merge(&dirs, &out)?;
+                emit(&format!(
+                    "{} cases merged into {}{}\n",
+                    records.len(),
+                    out.display(),
+                    if missing > 0 {
+                        format!(" ({missing} cases of the sweep are in none of the shards)")
+                    } else {
+                        String::new()
+                    }
+                ))?;
+            }
+            (None, Some(args)) => sweep(args, registry)?,
+            (None, None) => anyhow::bail!("cdsim sweep FILE --out DIR, or cdsim sweep merge"),
+        },
+        Command::OptimisePosture {
+            scenario,
+            budget,
+            starts,
+            seed,
+            json,
+            write_start,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let opt = crate::studies::optimise::optimise(&s, budget, starts, seed)?;
+            if let Some(p) = write_start {
+                let text = crate::studies::optimise::as_start(&s, &opt)?;
+                std::fs::write(&p, text)
+                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
+            }
+            if json {
+                emit(&(serde_json::to_string_pretty(&opt)? + "\n"))?;
+            } else {
+                emit(&opt.to_string())?;
+            }
+        }
+        Command::Plot { dirs, front } => {
+            let files = match (&front, &dirs[..]) {
+                (Some(stem), _) => crate::studies::plot::front(&dirs, stem)?,
+                (None, [dir]) => crate::studies::plot::plot_dir(dir)?,
+                (None, _) => {
+                    anyhow::bail!("cdsim plot DIR takes one folder (several with --front)")
+                }
+            };
+            for p in files {
+                emit(&format!("{}\n", p.display()))?;
+            }
+        }
+        Command::Inspect {
+            scenario,
+            q_a,
+            q_b,
+            k_joint,
+            json,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let report = InspectReport::of(&s, &Overrides { q_a, q_b, k_joint })?;
+            if json {
+                emit(&(serde_json::to_string_pretty(&report)? + "\n"))?;
+            } else {
+                emit(&report.to_string())?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A run stopped by a signal: the exit code, and what to say.
+#[derive(Debug)]
+struct Interrupted(u8, String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.1)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// Prints to stdout without panicking on a closed pipe or a full disk.
+fn emit(text: &str) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()
+}
+
+/// Whether the error is stdout's reader having gone away (`cdsim … | head`): not worth a word.
+fn closed_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        let io = c
+            .downcast_ref::<std::io::Error>()
+            .or(match c.downcast_ref::<crate::Error>() {
+                Some(crate::Error::Io { cause, .. }) => Some(cause),
+                _ => None,
+            });
+        io.is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// The `cdsim` command line with the built-in controller kinds and `extra`: every command
+/// (`run`, `check`, `sweep`, …) runs a scenario's `controller.kind` from them.
+pub fn main_with(extra: &[Registration]) -> ExitCode {
+    let registry = match Registry::with(extra) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match dispatch(Cli::parse().command, &registry) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if closed_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<Interrupted>().is_some() => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(e.downcast_ref::<Interrupted>().map_or(1, |i| i.0))
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
