@@ -6,9 +6,10 @@
 //!
 //! The motion is tracked by the paper's task-priority scheme (Eq. 11–12: the object held, the
 //! tool's relative pose second) inside [`CdsController`], whose relative target this controller
-//! moves. Its stiffness is `fixed` (the scenario's K_J, as spiral search runs on industrial
-//! arms: a constant compliance the search's force rule is tuned to) or `cds` (the paper's
-//! CDS/CMS shaping K_c towards K_des underneath the same search).
+//! moves. Its stiffness is `fixed` (the scenario's K_J) or `cds` (the paper's CDS/CMS shaping
+//! K_c towards K_des underneath the same search), in both cases scaled up by
+//! `joint_stiffness_scale` while searching (the tip must follow the spiral against friction)
+//! and back to compliant once it dropped in.
 //!
 //! The push is a force rule on the springs: the target tip is kept at most `push_n / k_axial`
 //! beyond the measured tip along the axis, k_axial the axial entry of K_c (Eq. 3) at the start,
@@ -29,11 +30,15 @@ pub struct SpiralParams {
     /// `fixed` (the scenario's K_J × `joint_stiffness_scale`) or `cds` (the paper's CDS/CMS
     /// underneath, shaping K_c towards the scenario's K_des).
     pub stiffness: SpiralStiffness,
-    /// With `fixed`: the scenario's K_J times this. The spiral needs the tip to follow it across
-    /// the face against friction (μ·push), so a lateral K_c well above μ·push / pitch.
+    /// K_J times this while approaching and searching (with either stiffness): the spiral needs
+    /// the tip to follow it across the face against friction (μ·push), so a lateral K_c well above
+    /// μ·push / pitch. Once the tip dropped in, the insertion runs on the unscaled K_J, compliant
+    /// again, as the bore needs.
     pub joint_stiffness_scale: f64,
-    /// Largest axial force the springs press with (N).
+    /// Largest axial force the springs press with while approaching and searching (N).
     pub push_n: f64,
+    /// … and while inserting, against the bore's friction (N).
+    pub insert_push_n: f64,
     /// Speed of the target along the axis while approaching and inserting (m/s).
     pub approach_speed: f64,
     /// A stall: the tip advanced less than `stall_progress` (m) …
@@ -70,6 +75,7 @@ impl Default for SpiralParams {
             stiffness: SpiralStiffness::Fixed,
             joint_stiffness_scale: 10.0,
             push_n: 3.0,
+            insert_push_n: 10.0,
             approach_speed: 0.02,
             stall_progress: 1e-4,
             stall_time: 0.2,
@@ -89,6 +95,7 @@ impl SpiralParams {
         for (name, v) in [
             ("joint_stiffness_scale", self.joint_stiffness_scale),
             ("push_n", self.push_n),
+            ("insert_push_n", self.insert_push_n),
             ("approach_speed", self.approach_speed),
             ("stall_progress", self.stall_progress),
             ("stall_time", self.stall_time),
@@ -131,7 +138,7 @@ pub struct SpiralSearch {
     start: nalgebra::Isometry3<f64>,
     object_position: Vector3<f64>,
     k_desired: Matrix6,
-    /// Axial stiffness of K_c at the start (N/m): the push's spring.
+    /// Axial stiffness of K_c at the start (N/m), unscaled: the push's spring.
     k_axial: f64,
     /// The target's axial coordinate (m, along `axis`) and lateral offset (m, in `across`).
     target_axial: f64,
@@ -202,9 +209,25 @@ impl SpiralSearch {
         self.phase
     }
 
-    /// The axial stiffness the push is computed with (N/m).
+    /// The axial stiffness the push is computed with now (N/m).
     pub fn k_axial(&self) -> f64 {
-        self.k_axial
+        self.k_axial * self.scale()
+    }
+
+    /// The push now (N): `insert_push_n` once the tip dropped in, `push_n` before.
+    fn push(&self) -> f64 {
+        match self.phase {
+            Phase::Insert => self.params.insert_push_n,
+            _ => self.params.push_n,
+        }
+    }
+
+    /// The factor on K_J now: `joint_stiffness_scale` until the tip dropped in, 1 after.
+    fn scale(&self) -> f64 {
+        match self.phase {
+            Phase::Insert => 1.0,
+            _ => self.params.joint_stiffness_scale,
+        }
     }
 
     fn advance(&mut self, t: f64, dt: f64, measured: &nalgebra::Isometry3<f64>) {
@@ -212,7 +235,9 @@ impl SpiralSearch {
         let tip = measured.translation.vector;
         let depth = -tip.dot(&self.axis);
         let reference = self.tracker.reference_state().t_obj_tool.translation.vector;
-        let pushing = depth - (-reference.dot(&self.axis)) < -0.5 * p.push_n / self.k_axial;
+        let k_axial = self.k_axial();
+        let push = self.push();
+        let pushing = depth - (-reference.dot(&self.axis)) < -0.5 * push / k_axial;
         let window = ((p.stall_time / dt).round() as usize).max(1);
         self.depths.push_back(depth);
         if self.depths.len() > window + 1 {
@@ -227,6 +252,8 @@ impl SpiralSearch {
                 self.phase = Phase::Spiral { since: t, depth };
                 self.theta = 0.0;
             }
+            // Straight in, past where a search would start: inserting.
+            Phase::Approach if depth > p.search_depth => self.phase = Phase::Insert,
             Phase::Spiral { since, depth: d0 } => {
                 let r = p.pitch * self.theta / std::f64::consts::TAU;
                 if depth > d0 + p.drop_depth {
@@ -251,10 +278,11 @@ impl SpiralSearch {
         let compression = (-reference.dot(&self.axis)) - depth;
         let floor = -self.final_depth;
         if self.phase != Phase::GaveUp {
-            self.target_axial = if compression < p.push_n / self.k_axial {
+            let (k_axial, push) = (self.k_axial(), self.push());
+            self.target_axial = if compression < push / k_axial {
                 self.target_axial - p.approach_speed * dt
             } else {
-                tip.dot(&self.axis) - p.push_n / self.k_axial
+                tip.dot(&self.axis) - push / k_axial
             }
             .max(floor);
         }
@@ -291,7 +319,7 @@ impl Controller for SpiralSearch {
         Ok(JointCommand {
             q_cmd: out.q_cmd,
             qdot_cmd: out.qdot_cmd,
-            k_joint: out.k_joint,
+            k_joint: out.k_joint * self.scale(),
             damping_ratio: None,
             tau_ff: CellVector::zeros(),
         })

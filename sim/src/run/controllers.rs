@@ -69,25 +69,6 @@ fn spiral(scenario: &Scenario, params: &toml::Table) -> Result<Box<dyn Controlle
         SpiralStiffness::Fixed => Mode::Fixed,
         SpiralStiffness::Cds => Mode::CdsCms,
     };
-    // Fixed: the scenario's K_J scaled; CDS: the paper's controller as it starts.
-    let scaled;
-    let scenario = if mode == Mode::Fixed && p.joint_stiffness_scale != 1.0 {
-        let k = |arm: &[f64]| {
-            toml::Value::Array(
-                arm.iter()
-                    .map(|k| (k * p.joint_stiffness_scale).into())
-                    .collect(),
-            )
-        };
-        let s = scenario.spec();
-        scaled = scenario.with(&[
-            ("arm_a.joint_stiffness", k(&s.arm_a.joint_stiffness)),
-            ("arm_b.joint_stiffness", k(&s.arm_b.joint_stiffness)),
-        ])?;
-        &scaled
-    } else {
-        scenario
-    };
     let paper = PaperController::new(scenario, Some(mode))?;
     let search = SpiralSearch::new(
         paper.cds().clone(),
