@@ -184,3 +184,33 @@ fn a_bad_command_ends_the_run_naming_the_joint_the_time_and_the_value() {
     assert_eq!(summary.steps, 5);
     assert!(std::fs::metadata(&rrd).unwrap().len() > 0);
 }
+
+/// A controller that panics at its third tick.
+struct Panics(u32);
+
+impl Controller for Panics {
+    fn name(&self) -> &str {
+        "panics"
+    }
+
+    fn tick(&mut self, m: &Measurement) -> cdsim_controller::Result<JointCommand> {
+        self.0 += 1;
+        assert!(self.0 < 3, "the controller's own bug");
+        Ok(JointCommand::hold(m.q, CellVector::repeat(100.0)))
+    }
+}
+
+#[test]
+fn a_panicking_controller_ends_the_run_and_keeps_the_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("panics.rrd");
+    let summary = RunJob::new(PlantKind::Physics)
+        .controller(Panics(0))
+        .recording(&rrd)
+        .execute(&cdsim_suite::load("hole_z"))
+        .unwrap();
+    let e = summary.error.clone().unwrap();
+    assert!(e.contains("panicked: the controller's own bug"), "{e}");
+    assert_eq!(summary.steps, 2);
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 0);
+}

@@ -268,6 +268,20 @@ pub struct ControlOutput {
     pub diagnostics: Diagnostics,
 }
 
+impl ControlOutput {
+    /// The joint-impedance command of this output: rest angles, their rate and K_J; the robot's
+    /// damping, no feed-forward torque.
+    pub fn command(&self) -> crate::interface::JointCommand {
+        crate::interface::JointCommand {
+            q_cmd: self.q_cmd,
+            qdot_cmd: self.qdot_cmd,
+            k_joint: self.k_joint,
+            damping_ratio: None,
+            tau_ff: CellVector::zeros(),
+        }
+    }
+}
+
 /// The CDS/CMS controller. Construct once; [`CdsController::tick`] allocates nothing.
 #[derive(Clone, Debug)]
 pub struct CdsController {

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{CdsController, ControlInput, ControlOutput, Diagnostics, RelativeTarget};
 use crate::interface::{Controller, JointCommand, Measurement};
-use crate::{CellVector, Error, Matrix6, Result, Vector6};
+use crate::{Error, Matrix6, Result, Vector6};
 
 /// `[controller.spiral_search]`: the search's thresholds (SI units).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -316,13 +316,9 @@ impl Controller for SpiralSearch {
         };
         let out = self.tracker.tick(&input)?;
         self.last = Some(out);
-        Ok(JointCommand {
-            q_cmd: out.q_cmd,
-            qdot_cmd: out.qdot_cmd,
-            k_joint: out.k_joint * self.scale(),
-            damping_ratio: None,
-            tau_ff: CellVector::zeros(),
-        })
+        let mut command = out.command();
+        command.k_joint *= self.scale();
+        Ok(command)
     }
 
     fn diagnostics(&self) -> Option<&Diagnostics> {

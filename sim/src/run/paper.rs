@@ -2,9 +2,9 @@
 //! modes) with the task references a scenario gives it — the object held where it starts, the
 //! tool on the insertion trajectory, the desired stiffness K_des.
 
+use cdsim_controller::Matrix6;
 use cdsim_controller::controller::{CdsController, ControlInput, ControlOutput, Diagnostics, Mode};
 use cdsim_controller::interface::{Controller, JointCommand, Measurement};
-use cdsim_controller::{CellVector, Matrix6};
 use nalgebra::Vector3;
 
 use crate::error::{Error, Result};
@@ -96,13 +96,7 @@ impl Controller for PaperController {
         };
         let out = self.cds.tick(&input)?;
         self.last = Some(out);
-        Ok(JointCommand {
-            q_cmd: out.q_cmd,
-            qdot_cmd: out.qdot_cmd,
-            k_joint: out.k_joint,
-            damping_ratio: None,
-            tau_ff: CellVector::zeros(),
-        })
+        Ok(out.command())
     }
 
     fn diagnostics(&self) -> Option<&Diagnostics> {
