@@ -195,6 +195,9 @@ struct SweepArgs {
     /// Which cases keep a recording in OUT/rrd/.
     #[arg(long, value_enum, default_value_t = crate::studies::sweep::Recordings::None)]
     record: crate::studies::sweep::Recordings,
+    /// Refuse, before any runs, a case estimated above this many minutes (as `cdsim run`).
+    #[arg(long, default_value_t = crate::run::cost::DEFAULT_MAX_MINUTES)]
+    max_minutes: f64,
 }
 
 #[derive(Subcommand)]
@@ -235,6 +238,7 @@ fn sweep(args: SweepArgs, registry: &Registry) -> Result<()> {
             recordings: args.record,
             progress: true,
             registry: registry.clone(),
+            max_minutes: args.max_minutes,
         },
     )?;
     emit(&format!(

@@ -28,6 +28,7 @@ fn opts(out: &Path, threads: usize, shard: Shard) -> SweepOptions {
         recordings: Recordings::None,
         progress: false,
         registry: Default::default(),
+        max_minutes: cdsim::run::cost::DEFAULT_MAX_MINUTES,
     }
 }
 
@@ -461,4 +462,121 @@ fn a_signal_stops_a_sweep_keeping_the_finished_cases_and_the_same_command_resume
         "{text}"
     );
     assert_eq!(lines(), 8);
+}
+
+#[test]
+fn sweep_files_that_would_lose_or_mislabel_a_case_are_refused_before_anything_runs() {
+    let refused = |text: &str, needle: &str| {
+        let e = sweep_of(text).unwrap_err().to_string();
+        assert!(
+            e.contains("edited.toml") && e.contains(needle),
+            "`{needle}` not in {e}"
+        );
+    };
+    // One path in [grid] and [draw]; a variant setting a gridded path.
+    let both = smoke_text().replace(
+        "[draw]\n",
+        "[draw]\n\"physics.friction\" = { uniform = [0.1, 0.3] }\n",
+    );
+    refused(&both, "is in [grid] and in [draw]");
+    let variant = smoke_text().replace(
+        "set = { \"controller.mode\" = \"cms_only\" }",
+        "set = { \"controller.mode\" = \"cms_only\", \"physics.friction\" = 0.3 }",
+    );
+    refused(&variant, "which [grid] varies");
+    // Counts past the limit, or past usize, before anything proportional is allocated.
+    refused(
+        &smoke_text().replace("samples = 2", "samples = 1000000000"),
+        "more than 1000000 cases",
+    );
+    refused(
+        &smoke_text().replace("samples = 2", "samples = 4611686018427387904"),
+        "more than 1000000 cases",
+    );
+    // 64 axes of 2 values: 2^64 cases would wrap a usize to 0.
+    let grid: String = (0..64)
+        .map(|i| format!("\"task.k{i}\" = [0.0, 1.0]\n"))
+        .collect();
+    refused(
+        &smoke_text().replace("[grid]\n", &format!("[grid]\n{grid}")),
+        "more than 1000000 cases",
+    );
+}
+
+#[test]
+fn a_log_or_folder_that_is_not_this_sweep_s_is_refused_naming_file_and_line() {
+    let s = sweep_of(&smoke_text()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    // A folder of a user's results without a manifest.
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("results.csv"), "mine\n").unwrap();
+    let e = sweep::run(&s, &opts(&out, 1, Shard::ALL))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no sweep.json"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("results.csv")).unwrap(),
+        "mine\n"
+    );
+    std::fs::remove_file(out.join("results.csv")).unwrap();
+    // A second writer is refused naming the first's pid.
+    let lock = std::fs::File::create(out.join(".lock")).unwrap();
+    lock.try_lock().unwrap();
+    std::fs::write(out.join(".lock"), "4242").unwrap();
+    let e = sweep::run(&s, &opts(&out, 1, Shard::ALL))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("pid 4242"), "{e}");
+    drop(lock);
+    // More threads than cores.
+    let e = sweep::run(&s, &opts(&out, 100_000, Shard::ALL))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--threads 100000"), "{e}");
+    // A finished shard of two cases, then its log duplicated and renumbered.
+    let shard = dir.path().join("shard");
+    sweep::run(&s, &opts(&shard, 1, Shard { index: 0, count: 4 })).unwrap();
+    let log = shard.join("summaries.jsonl");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let first = text.lines().next().unwrap().to_owned();
+    std::fs::write(&log, format!("{text}{first}\n")).unwrap();
+    let e = sweep::run(&s, &opts(&shard, 1, Shard { index: 0, count: 4 }))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("summaries.jsonl") && e.contains("line 3") && e.contains("also on line 1"),
+        "{e}"
+    );
+    let renumbered = first.replacen("{\"case\":0,", "{\"case\":1000,", 1);
+    std::fs::write(&log, format!("{renumbered}\n")).unwrap();
+    let e = sweep::run(&s, &opts(&shard, 1, Shard { index: 0, count: 4 }))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 1") && e.contains("case 1000 is outside"),
+        "{e}"
+    );
+    let moved = first.replacen("{\"case\":0,", "{\"case\":4,", 1);
+    std::fs::write(&log, format!("{moved}\n")).unwrap();
+    let e = sweep::run(&s, &opts(&shard, 1, Shard { index: 0, count: 4 }))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("are not the sweep's"), "{e}");
+    // merge --out into another sweep's finished folder.
+    std::fs::write(&log, format!("{text}")).unwrap();
+    let other = sweep_of(&smoke_text().replace("seed = 3", "seed = 4")).unwrap();
+    let theirs = dir.path().join("theirs");
+    sweep::run(&other, &opts(&theirs, 1, Shard { index: 1, count: 4 })).unwrap();
+    let merged = dir.path().join("theirs-merged");
+    sweep::merge(&[theirs.clone()], &merged).unwrap();
+    let e = sweep::merge(&[shard.clone()], &merged)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not an earlier merge of this sweep"), "{e}");
+    // Merge leaves its inputs alone, even with a cut last line.
+    std::fs::write(&log, format!("{text}{{\"case\":4")).unwrap();
+    let before = std::fs::read(&log).unwrap();
+    sweep::merge(&[shard.clone()], &dir.path().join("ours")).unwrap();
+    assert_eq!(std::fs::read(&log).unwrap(), before);
 }

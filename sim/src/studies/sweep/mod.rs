@@ -120,6 +120,8 @@ pub struct SweepOptions {
     pub progress: bool,
     /// The controller kinds a case's `controller.kind` is looked up in.
     pub registry: crate::run::controllers::Registry,
+    /// Refuse a case estimated above this many minutes (as `cdsim run --max-minutes`).
+    pub max_minutes: f64,
 }
 
 /// What `DIR/sweep.json` records: enough to refuse resuming or merging a different sweep.
@@ -181,23 +183,74 @@ fn io<'a>(path: &'a Path, what: &'static str) -> impl Fn(std::io::Error) -> Erro
     }
 }
 
+/// One writer per output folder: an advisory lock on `DIR/.lock`, held while the returned file
+/// lives, with the holder's pid in it; a second process is refused naming the first's pid.
+fn lock(dir: &Path) -> Result<std::fs::File> {
+    let path = dir.join(".lock");
+    let mut f = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(io(&path, "cannot open the lock"))?;
+    match f.try_lock() {
+        Ok(()) => {
+            f.set_len(0).map_err(io(&path, "cannot write the lock"))?;
+            write!(f, "{}", std::process::id()).map_err(io(&path, "cannot write the lock"))?;
+            Ok(f)
+        }
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let holder = std::fs::read_to_string(&path).unwrap_or_default();
+            Err(Error::Request {
+                path: dir.to_owned(),
+                message: format!(
+                    "another sweep (pid {}) is writing this folder; wait for it or choose another --out",
+                    holder.trim()
+                ),
+            })
+        }
+        Err(std::fs::TryLockError::Error(cause)) => Err(Error::Io {
+            path,
+            what: "cannot lock",
+            cause,
+        }),
+    }
+}
+
 /// Runs (or resumes) a sweep into `opts.out`.
 pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     let t0 = std::time::Instant::now();
-    // Every case is checked before any runs, its controller kind too.
-    let scenarios = sweep.validate()?;
-    for (case, s) in sweep.cases.iter().zip(&scenarios) {
-        opts.registry.check(s).map_err(|e| Error::Parse {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if opts.threads > cores {
+        return Err(Error::Request {
             path: sweep.path.clone(),
             message: format!(
-                "case {} ({}): {e}",
-                case.index,
-                spec::describe(&case.params)
+                "--threads {}: this machine has {cores} cores, and a case is one thread's work",
+                opts.threads
             ),
-        })?;
+        });
+    }
+    // Every case is checked before any runs: its fields, its controller kind, its cost.
+    let scenarios = sweep.validate()?;
+    for (case, s) in sweep.cases.iter().zip(&scenarios) {
+        opts.registry
+            .check(s)
+            .and_then(|()| {
+                crate::run::cost::RunCost::of(s, PlantKind::Physics).check(s, opts.max_minutes)
+            })
+            .map_err(|e| Error::Parse {
+                path: sweep.path.clone(),
+                message: format!(
+                    "case {} ({}): {e}",
+                    case.index,
+                    spec::describe(&case.params)
+                ),
+            })?;
     }
     let dir = &opts.out;
     std::fs::create_dir_all(dir).map_err(io(dir, "cannot create the output folder"))?;
+    let _lock = lock(dir)?;
     let manifest = Manifest {
         version: binary_version(),
         sweep_file: sweep.path.clone(),
@@ -207,6 +260,14 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
         shard: Some(opts.shard),
     };
     let manifest_path = dir.join("sweep.json");
+    let results = ["summaries.jsonl", "results.csv", "results.parquet"];
+    if !manifest_path.exists() && results.iter().any(|f| dir.join(f).exists()) {
+        return Err(Error::Request {
+            path: dir.clone(),
+            message: "holds results but no sweep.json: not a sweep's folder; choose another --out"
+                .into(),
+        });
+    }
     if manifest_path.exists() {
         let old = read_manifest(&manifest_path)?;
         let same = old.version == manifest.version
@@ -232,8 +293,36 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
         )?;
     }
     let log_path = dir.join("summaries.jsonl");
-    let mut records = table::read_records(&log_path)?;
-    records.retain(|r| opts.shard.contains(r.case) && r.case < sweep.cases.len());
+    let log = table::read_log(&log_path)?;
+    table::check_records(
+        &log_path,
+        &log.records,
+        sweep.cases.len(),
+        Some(&sweep.cases),
+    )?;
+    if let Some((line, r)) = log
+        .records
+        .iter()
+        .find(|(_, r)| !opts.shard.contains(r.case))
+    {
+        return Err(Error::Parse {
+            path: log_path.clone(),
+            message: format!(
+                "line {line}: case {} is not in shard {:?}",
+                r.case, opts.shard
+            ),
+        });
+    }
+    if log.cut {
+        // The case cut off mid-line runs again; the line goes.
+        let kept: String = log
+            .records
+            .iter()
+            .map(|(_, r)| json_line(&log_path, r))
+            .collect::<Result<_>>()?;
+        table::write_atomically(&log_path, kept.as_bytes())?;
+    }
+    let mut records: Vec<CaseRecord> = log.records.into_iter().map(|(_, r)| r).collect();
     let done: std::collections::HashSet<usize> = records.iter().map(|r| r.case).collect();
     let pending: Vec<usize> = (0..sweep.cases.len())
         .filter(|&i| opts.shard.contains(i) && !done.contains(&i))
@@ -346,7 +435,7 @@ fn run_case(
         RunJob::new(PlantKind::Physics)
             .registry(&opts.registry)
             .interrupt(interrupt.clone())
-            .max_minutes(f64::INFINITY)
+            .max_minutes(opts.max_minutes)
     };
     let record_with = |path: PathBuf| -> Result<crate::run::summary::Summary> {
         if let Some(d) = path.parent() {
@@ -428,7 +517,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Vec<CaseRecord>, usize)> {
                 });
             }
         }
-        for r in table::read_records(&d.join("summaries.jsonl"))? {
+        let log_path = d.join("summaries.jsonl");
+        let log = table::read_log(&log_path)?;
+        table::check_records(&log_path, &log.records, m.cases_total, None)?;
+        for (_, r) in log.records {
             if let Some(other) = seen.insert(r.case, d.clone()) {
                 return Err(Error::Request {
                     path: d.clone(),
@@ -452,7 +544,30 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Vec<CaseRecord>, usize)> {
         });
     };
     records.sort_by_key(|r| r.case);
-    let missing = manifest.cases_total - records.len();
+    let missing = manifest.cases_total.saturating_sub(records.len());
+    // What a merge writes is written over only if it is an earlier merge of this same sweep
+    // (other entries, such as the shard folders themselves, are left alone).
+    let earlier = out.join("sweep.json");
+    let ours = [
+        "sweep.json",
+        "summaries.jsonl",
+        "results.csv",
+        "results.parquet",
+    ];
+    if ours.iter().any(|f| out.join(f).exists()) {
+        let same = read_manifest(&earlier).is_ok_and(|e| {
+            e.shard.is_none()
+                && e.version == manifest.version
+                && e.sweep_text == manifest.sweep_text
+                && e.base_text == manifest.base_text
+        });
+        if !same {
+            return Err(Error::Request {
+                path: out.to_owned(),
+                message: "holds results that are not an earlier merge of this sweep (sweep.json, summaries.jsonl or a results table); choose another --out".into(),
+            });
+        }
+    }
     std::fs::create_dir_all(out).map_err(io(out, "cannot create"))?;
     manifest.shard = None;
     let manifest_path = out.join("sweep.json");

@@ -274,6 +274,42 @@ fn check_paths(spec: &SweepSpec, base: &toml::Table) -> std::result::Result<(), 
     Ok(())
 }
 
+/// The most cases a sweep file may expand to: each case is checked (about 2.6 ms and 16 KB) and
+/// held before any runs, so ten million cases are hours and gigabytes before the first.
+pub const MAX_CASES: usize = 1_000_000;
+
+/// Variants × grid points × samples in checked arithmetic, refused past [`MAX_CASES`] naming
+/// what makes the count, before anything proportional to it is allocated.
+pub fn case_count(spec: &SweepSpec) -> std::result::Result<usize, String> {
+    let variants = spec.variant.len().max(1);
+    let samples = spec.samples.unwrap_or(1);
+    let axes: Vec<String> = spec
+        .grid
+        .iter()
+        .map(|(k, v)| format!("grid.\"{k}\" {}", v.len()))
+        .collect();
+    let too_many = || {
+        format!(
+            "the sweep expands to more than {MAX_CASES} cases ({variants} variant(s) × {} × samples {samples}): split it into sweep files or shards of fewer",
+            if axes.is_empty() {
+                "no grid".to_owned()
+            } else {
+                axes.join(" × ")
+            }
+        )
+    };
+    let count = spec
+        .grid
+        .values()
+        .try_fold(variants, |n, v| n.checked_mul(v.len()))
+        .and_then(|n| n.checked_mul(samples))
+        .ok_or_else(too_many)?;
+    if count > MAX_CASES {
+        return Err(too_many());
+    }
+    Ok(count)
+}
+
 fn expand(spec: &SweepSpec) -> std::result::Result<Vec<Case>, String> {
     for (field, d) in &spec.draw {
         d.check(field)?;
@@ -293,6 +329,32 @@ fn expand(spec: &SweepSpec) -> std::result::Result<Vec<Case>, String> {
             return Err(format!("variant label {:?} appears twice", v.label));
         }
     }
+    // One path, one source: a value set twice would be silently overridden by the later.
+    let mut sources: BTreeMap<&str, &str> = BTreeMap::new();
+    let sections = spec
+        .set
+        .keys()
+        .map(|k| (k, "set"))
+        .chain(spec.grid.keys().map(|k| (k, "grid")))
+        .chain(spec.draw.keys().map(|k| (k, "draw")));
+    for (path, section) in sections {
+        if let Some(first) = sources.insert(path, section) {
+            return Err(format!(
+                "\"{path}\" is in [{first}] and in [{section}]: give each path one source"
+            ));
+        }
+    }
+    for v in &spec.variant {
+        for path in v.set.keys() {
+            if let Some(section) = sources.get(path.as_str()).filter(|s| **s != "set") {
+                return Err(format!(
+                    "variant {:?} sets \"{path}\", which [{section}] varies: give each path one source",
+                    v.label
+                ));
+            }
+        }
+    }
+    let count = case_count(spec)?;
     let common: Vec<(String, toml::Value)> = spec
         .set
         .iter()
@@ -305,6 +367,7 @@ fn expand(spec: &SweepSpec) -> std::result::Result<Vec<Case>, String> {
     };
     let grid: Vec<(&String, &Vec<toml::Value>)> = spec.grid.iter().collect();
     let grid_points: usize = grid.iter().map(|(_, v)| v.len()).product();
+    debug_assert!(variants.len() * grid_points * samples == count);
     let draws: Vec<Vec<(String, f64)>> = (0..samples)
         .map(|j| {
             let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);

@@ -287,12 +287,24 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-/// Reads `summaries.jsonl`. A last line cut short (the process killed while writing it) is
-/// dropped, and the file rewritten without it; a bad line elsewhere is an error.
-pub fn read_records(path: &Path) -> Result<Vec<CaseRecord>> {
+/// A `summaries.jsonl` as read: each record with its line number, and whether a last line was
+/// cut short (the process killed while writing it; it is left out).
+pub struct Log {
+    pub records: Vec<(usize, CaseRecord)>,
+    pub cut: bool,
+}
+
+/// Reads `summaries.jsonl` without writing it. A last line cut short is left out (and said in
+/// [`Log::cut`]); a bad line elsewhere is an error naming the file and line.
+pub fn read_log(path: &Path) -> Result<Log> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Ok(Log {
+                records: Vec::new(),
+                cut: false,
+            });
+        }
         Err(cause) => {
             return Err(Error::Io {
                 path: path.to_owned(),
@@ -301,22 +313,79 @@ pub fn read_records(path: &Path) -> Result<Vec<CaseRecord>> {
             });
         }
     };
-    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
-    let mut records = Vec::new();
-    for (i, l) in lines.iter().enumerate() {
+    let lines: Vec<(usize, &str)> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| (i + 1, l))
+        .collect();
+    let mut log = Log {
+        records: Vec::new(),
+        cut: false,
+    };
+    for (k, (line, l)) in lines.iter().enumerate() {
         match serde_json::from_str::<CaseRecord>(l) {
-            Ok(r) => records.push(r),
-            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {
-                let kept: String = lines[..i].iter().map(|l| format!("{l}\n")).collect();
-                write_atomically(path, kept.as_bytes())?;
-            }
+            Ok(r) => log.records.push((*line, r)),
+            Err(_) if k + 1 == lines.len() && !text.ends_with('\n') => log.cut = true,
             Err(e) => {
                 return Err(Error::Parse {
                     path: path.to_owned(),
-                    message: format!("line {}: {e}", i + 1),
+                    message: format!("line {line}: {e}"),
                 });
             }
         }
     }
-    Ok(records)
+    Ok(log)
+}
+
+/// The records of `summaries.jsonl` ([`read_log`]), in file order; the file is not written.
+pub fn read_records(path: &Path) -> Result<Vec<CaseRecord>> {
+    Ok(read_log(path)?
+        .records
+        .into_iter()
+        .map(|(_, r)| r)
+        .collect())
+}
+
+/// Refuses records that cannot be this sweep's: a case outside `0..total`, a case twice, or
+/// (with the expansion) parameters other than the expansion's for that case; names file and line.
+pub fn check_records(
+    path: &Path,
+    records: &[(usize, CaseRecord)],
+    total: usize,
+    expansion: Option<&[super::spec::Case]>,
+) -> Result<()> {
+    let bad = |line: usize, message: String| Error::Parse {
+        path: path.to_owned(),
+        message: format!("line {line}: {message}"),
+    };
+    let mut seen = std::collections::HashMap::new();
+    for (line, r) in records {
+        if r.case >= total {
+            return Err(bad(
+                *line,
+                format!("case {} is outside the sweep's {total} cases", r.case),
+            ));
+        }
+        if let Some(first) = seen.insert(r.case, *line) {
+            return Err(bad(
+                *line,
+                format!("case {} is also on line {first}", r.case),
+            ));
+        }
+        if let Some(cases) = expansion
+            && cases[r.case].params != r.params
+        {
+            return Err(bad(
+                *line,
+                format!(
+                    "case {}'s parameters ({}) are not the sweep's ({})",
+                    r.case,
+                    super::spec::describe(&r.params),
+                    super::spec::describe(&cases[r.case].params)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
