@@ -564,19 +564,19 @@ fn a_log_or_folder_that_is_not_this_sweep_s_is_refused_naming_file_and_line() {
         .to_string();
     assert!(e.contains("are not the sweep's"), "{e}");
     // merge --out into another sweep's finished folder.
-    std::fs::write(&log, format!("{text}")).unwrap();
+    std::fs::write(&log, &text).unwrap();
     let other = sweep_of(&smoke_text().replace("seed = 3", "seed = 4")).unwrap();
     let theirs = dir.path().join("theirs");
     sweep::run(&other, &opts(&theirs, 1, Shard { index: 1, count: 4 })).unwrap();
     let merged = dir.path().join("theirs-merged");
-    sweep::merge(&[theirs.clone()], &merged).unwrap();
-    let e = sweep::merge(&[shard.clone()], &merged)
+    sweep::merge(std::slice::from_ref(&theirs), &merged).unwrap();
+    let e = sweep::merge(std::slice::from_ref(&shard), &merged)
         .unwrap_err()
         .to_string();
     assert!(e.contains("not an earlier merge of this sweep"), "{e}");
     // Merge leaves its inputs alone, even with a cut last line.
     std::fs::write(&log, format!("{text}{{\"case\":4")).unwrap();
     let before = std::fs::read(&log).unwrap();
-    sweep::merge(&[shard.clone()], &dir.path().join("ours")).unwrap();
+    sweep::merge(std::slice::from_ref(&shard), &dir.path().join("ours")).unwrap();
     assert_eq!(std::fs::read(&log).unwrap(), before);
 }
