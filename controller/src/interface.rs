@@ -133,4 +133,8 @@ pub trait Controller {
     fn k_cms(&self) -> Option<[f64; 2]> {
         None
     }
+
+    /// Anything else of the last tick to record, as named scalars (the testbed's recorder logs
+    /// them under `controller/<name>/<key>`). Default: nothing.
+    fn report(&self, _record: &mut dyn FnMut(&'static str, f64)) {}
 }

@@ -328,4 +328,22 @@ impl Controller for SpiralSearch {
     fn k_cms(&self) -> Option<[f64; 2]> {
         Some(self.tracker.k_cms())
     }
+
+    /// The search's state: `phase` (0 approach, 1 spiral, 2 insert, 3 gave up), the spiral's
+    /// `radius_m`, the target's `target_depth_m` and the push's `k_axial_n_per_m`.
+    fn report(&self, record: &mut dyn FnMut(&'static str, f64)) {
+        let phase = match self.phase {
+            Phase::Approach => 0.0,
+            Phase::Spiral { .. } => 1.0,
+            Phase::Insert => 2.0,
+            Phase::GaveUp => 3.0,
+        };
+        record("phase", phase);
+        record(
+            "radius_m",
+            self.params.pitch * self.theta / std::f64::consts::TAU,
+        );
+        record("target_depth_m", -self.target_axial);
+        record("k_axial_n_per_m", self.k_axial());
+    }
 }

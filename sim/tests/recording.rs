@@ -316,6 +316,10 @@ impl cdsim_controller::interface::Controller for Hold {
             cdsim_controller::CellVector::repeat(200.0),
         ))
     }
+
+    fn report(&self, record: &mut dyn FnMut(&'static str, f64)) {
+        record("held_rad", self.0.map_or(0.0, |q| q[3]));
+    }
 }
 
 #[test]

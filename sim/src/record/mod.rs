@@ -22,6 +22,8 @@
 //!   [`crate::metrics::insertion::PEAK_FILTER_S`] moving average the summary's peaks are taken
 //!   from, each row the largest value since the previous row, so the largest value of the
 //!   recording is the summary's peak
+//! - `controller/<name>/<key>`: what the controller reports
+//!   ([`cdsim_controller::interface::Controller::report`])
 //! - `events`: text log (first contact, insertion complete, joint limit, warnings, errors)
 
 pub mod blueprint;
@@ -457,6 +459,10 @@ impl Observer for Recorder {
         let (pose_tick, force_tick) = self.wants(tick.step);
         if pose_tick {
             self.poses(now, out, sample)?;
+            for (key, value) in tick.reports {
+                let path = format!("controller/{}/{key}", tick.controller);
+                self.scalars.push(&path, now, [*value]);
+            }
         }
         if force_tick {
             self.forces(now, tick, sample);

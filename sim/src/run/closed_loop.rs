@@ -136,6 +136,8 @@ impl Run {
             .then(|| InsertionMetrics::new(start, self.scenario.hole(), dt));
         let mut detector = InsertionEvents::new(&self.scenario, &self.trajectory, dt);
         let mut events = Vec::new();
+        let mut reports: Vec<(&'static str, f64)> = Vec::new();
+        let name = controller.name().to_owned();
         let mut measured = start.clone();
         let plant_kind = plant.kind();
         let started = Instant::now();
@@ -210,12 +212,16 @@ impl Run {
             let tip = detector.tip(sample);
             events.clear();
             detector.detect(t_control, t, sample, &tip, &mut events);
+            reports.clear();
+            controller.report(&mut |key, value| reports.push((key, value)));
             let tick = Tick {
                 step,
                 t_control,
                 t,
                 tip,
                 events: &events,
+                controller: &name,
+                reports: &reports,
             };
             let builtin: [Option<&mut dyn Observer>; 3] = [
                 Some(&mut control),
@@ -245,7 +251,7 @@ impl Run {
         let info = RunInfo {
             scenario: self.scenario.spec().name.clone(),
             description: self.scenario.spec().description.clone(),
-            controller: controller.name().to_owned(),
+            controller: name,
             controller_parameters: self.controller_parameters.clone(),
             mode: self.mode,
             plant: plant_kind,

@@ -28,6 +28,10 @@ pub struct Tick<'a> {
     pub tip: TipState,
     /// The insertion events of this sample (usually none).
     pub events: &'a [Event],
+    /// The controller's name and what it reported this tick
+    /// ([`cdsim_controller::interface::Controller::report`]).
+    pub controller: &'a str,
+    pub reports: &'a [(&'static str, f64)],
 }
 
 /// What the controller did this tick, as the observers see it.
