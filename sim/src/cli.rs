@@ -153,6 +153,10 @@ enum Command {
         /// Draw e_K against posture change into FRONT.png and FRONT.svg.
         #[arg(long)]
         front: Option<PathBuf>,
+        /// With --front: use the base scenario stored in each DIR/sweep.json even when the file
+        /// has changed since the sweep ran.
+        #[arg(long)]
+        use_stored: bool,
     },
     /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
     Inspect {
@@ -198,6 +202,10 @@ struct SweepArgs {
     /// Refuse, before any runs, a case estimated above this many minutes (as `cdsim run`).
     #[arg(long, default_value_t = crate::run::cost::DEFAULT_MAX_MINUTES)]
     max_minutes: f64,
+    /// Resume OUT with the sweep and base text stored in OUT/sweep.json when the files have
+    /// changed since it was started.
+    #[arg(long)]
+    use_stored: bool,
 }
 
 #[derive(Subcommand)]
@@ -221,11 +229,25 @@ fn sweep(args: SweepArgs, registry: &Registry) -> Result<()> {
             .map_err(anyhow::Error::msg)?
             .unwrap_or(Shard::ALL),
     };
-    let loaded = sweep::Sweep::load(&args.file)?;
+    let manifest_path = args.out.join("sweep.json");
+    let loaded = if args.use_stored && manifest_path.exists() {
+        let m = sweep::read_manifest(&manifest_path)?;
+        for f in m.changed_files() {
+            eprintln!(
+                "{}: changed since {} was started; resuming with the text stored in {}",
+                f.display(),
+                args.out.display(),
+                manifest_path.display()
+            );
+        }
+        m.sweep()?
+    } else {
+        sweep::Sweep::load(&args.file)?
+    };
     eprintln!(
         "{}: {} cases; shard {}/{}",
         args.file.display(),
-        loaded.cases.len(),
+        loaded.len(),
         shard.index,
         shard.count
     );
@@ -367,11 +389,7 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
                 .filter(|(_, v)| !v.is_empty())
                 .collect(),
             };
-            let rows = crate::studies::converge::run(&s, &study, &mut std::io::stdout())?;
-            if let Some(p) = json {
-                std::fs::write(&p, serde_json::to_string_pretty(&rows)? + "\n")
-                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
-            }
+            crate::studies::converge::run(&s, &study, &mut std::io::stdout(), json.as_deref())?;
         }
         Command::Sweep { action, args } => match (action, args) {
             (Some(SweepAction::Merge { dirs, out }), _) => {
@@ -410,11 +428,29 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             } else {
                 emit(&opt.to_string())?;
             }
+            if !opt.feasible {
+                anyhow::bail!(
+                    "{}: --budget {}° is infeasible: the task's own motion moves a joint {:.2}° beyond it",
+                    scenario.display(),
+                    budget,
+                    opt.budget_excess_rad.to_degrees()
+                );
+            }
         }
-        Command::Plot { dirs, front } => {
+        Command::Plot {
+            dirs,
+            front,
+            use_stored,
+        } => {
             let files = match (&front, &dirs[..]) {
-                (Some(stem), _) => crate::studies::plot::front(&dirs, stem)?,
-                (None, [dir]) => crate::studies::plot::plot_dir(dir)?,
+                (Some(stem), _) => crate::studies::plot::front(&dirs, stem, use_stored)?,
+                (None, [dir]) => {
+                    let plots = crate::studies::plot::plot_dir(dir)?;
+                    if let Some(note) = &plots.note {
+                        eprintln!("{}: {note}", dir.display());
+                    }
+                    plots.files
+                }
                 (None, _) => {
                     anyhow::bail!("cdsim plot DIR takes one folder (several with --front)")
                 }

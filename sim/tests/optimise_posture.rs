@@ -88,6 +88,45 @@ fn a_negative_budget_is_refused() {
     let file = assets().join("scenarios/hole_z.toml");
     let out = cdsim(&["optimise-posture", file.to_str().unwrap(), "--budget", "-5"]);
     common::fails_with(&out, &["--budget"]);
+    // Past half a turn: refused at once rather than searched.
+    let out = cdsim(&[
+        "optimise-posture",
+        file.to_str().unwrap(),
+        "--budget",
+        "1e300",
+    ]);
+    common::fails_with(&out, &["--budget must be in [0, 180] degrees"]);
+}
+
+#[test]
+fn a_budget_below_the_task_s_own_motion_is_called_infeasible_by_how_much() {
+    let file = assets().join("scenarios/hole_z.toml");
+    let out = cdsim(&["optimise-posture", file.to_str().unwrap(), "--budget", "0"]);
+    common::fails_with(&out, &["--budget 0° is infeasible", "beyond it"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("INFEASIBLE"), "{text}");
+    // By how much: the excess printed is the task's own joint motion, several degrees.
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let by: f64 = stderr
+        .split("moves a joint ")
+        .nth(1)
+        .and_then(|r| r.split('°').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{stderr}"));
+    assert!((1.0..30.0).contains(&by), "{by}");
+    // With that much more it is feasible.
+    let enough = format!("{}", by.ceil() + 1.0);
+    let out = cdsim(&[
+        "optimise-posture",
+        file.to_str().unwrap(),
+        "--budget",
+        &enough,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]

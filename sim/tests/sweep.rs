@@ -60,12 +60,12 @@ fn cases_are_variants_times_grid_times_samples_with_common_seeded_draws() {
     let text = smoke_text().replace("samples = 2", "samples = 3");
     let s = sweep_of(&text).unwrap();
     // 2 variants × 2 frictions × 3 samples, the sample innermost.
-    assert_eq!(s.cases.len(), 12);
+    assert_eq!(s.len(), 12);
     assert_eq!(
         s.param_names(),
         ["variant", "physics.friction", "task.hole_position_error[0]"]
     );
-    let c7 = &s.cases[7];
+    let c7 = &s.case(7);
     assert_eq!(c7.params[0].1, ParamValue::Text("cms_only".into()));
     assert_eq!(number(&c7.params[1]), 0.2);
     // The values are in the case's scenario, next to the [set] ones.
@@ -73,7 +73,7 @@ fn cases_are_variants_times_grid_times_samples_with_common_seeded_draws() {
     assert_eq!(case7.spec().physics.friction, 0.2);
     assert_eq!(case7.spec().controller.cds.mode.name(), "cms_only");
     assert_eq!(case7.spec().task.duration, 2.0);
-    let drawn = |c: usize| number(&s.cases[c].params[2]);
+    let drawn = |c: usize| number(&s.case(c).params[2]);
     assert_eq!(case7.spec().task.hole_position_error[0], drawn(7));
     for c in 0..12 {
         let x = drawn(c);
@@ -84,9 +84,9 @@ fn cases_are_variants_times_grid_times_samples_with_common_seeded_draws() {
     assert!(drawn(0) != drawn(1) && drawn(1) != drawn(2));
     // Reproducible from the seed, and another seed draws other values.
     let again = sweep_of(&text).unwrap();
-    assert_eq!(number(&again.cases[5].params[2]), drawn(5));
+    assert_eq!(number(&again.case(5).params[2]), drawn(5));
     let other = sweep_of(&text.replace("seed = 3", "seed = 4")).unwrap();
-    assert!(number(&other.cases[0].params[2]) != drawn(0));
+    assert!(number(&other.case(0).params[2]) != drawn(0));
     assert!(s.validate().is_ok());
 }
 
@@ -155,12 +155,38 @@ fn numbers_do_not_depend_on_the_thread_count_and_an_interrupted_sweep_resumes() 
     let csv = std::fs::read_to_string(two.join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 8);
 
-    // The same folder refuses another sweep.
+    // The same folder refuses the sweep file once changed (unless resumed from the stored
+    // text), and another sweep file.
     let other = sweep_of(&smoke_text().replace("seed = 3", "seed = 9")).unwrap();
     let e = sweep::run(&other, &opts(&two, 2, Shard::ALL))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("another sweep"), "{e}");
+    assert!(e.contains("changed") && e.contains("--use-stored"), "{e}");
+    let elsewhere = Sweep::from_toml(
+        &smoke_text().replace("seed = 3", "seed = 9"),
+        assets().join("sweeps/elsewhere.toml"),
+    )
+    .unwrap();
+    let e = sweep::run(&elsewhere, &opts(&two, 2, Shard::ALL))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("another sweep") && e.contains("elsewhere.toml"),
+        "{e}"
+    );
+    // The stored text resumes (nothing left to run) wherever the folder is now.
+    let moved = dir.path().join("moved");
+    std::fs::rename(&two, &moved).unwrap();
+    let stored = sweep::read_manifest(&moved.join("sweep.json"))
+        .unwrap()
+        .sweep()
+        .unwrap();
+    assert_eq!(
+        sweep::run(&stored, &opts(&moved, 2, Shard::ALL))
+            .unwrap()
+            .ran,
+        0
+    );
 }
 
 #[test]
@@ -235,7 +261,33 @@ fn shards_run_as_three_processes_and_merged_equal_the_unsharded_run() {
         .arg(dir.path().join("bad"))
         .output()
         .unwrap();
-    fails_with(&out, &["also in", "overlapping shards"]);
+    fails_with(&out, &["shard-0", "is given twice"]);
+    let copy = dir.path().join("copy-of-0");
+    std::fs::create_dir(&copy).unwrap();
+    for f in ["sweep.json", "summaries.jsonl"] {
+        std::fs::copy(dirs[0].join(f), copy.join(f)).unwrap();
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args(["sweep", "merge"])
+        .arg(&dirs[0])
+        .arg(&copy)
+        .arg("--out")
+        .arg(dir.path().join("bad"))
+        .output()
+        .unwrap();
+    fails_with(
+        &out,
+        &["copy-of-0", "also in", "shard-0", "overlapping shards"],
+    );
+    // A merge never writes into one of its inputs.
+    let out = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args(["sweep", "merge"])
+        .args(&dirs[..2])
+        .arg("--out")
+        .arg(&dirs[1])
+        .output()
+        .unwrap();
+    fails_with(&out, &["shard-1", "never writes its inputs"]);
 }
 
 #[test]
@@ -306,7 +358,7 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
 
     // The plots of the same folder: their numbers counted here from the records, the files
     // what their extensions say, and the sweep's recording decodable with one series per variant.
-    let files = cdsim::studies::plot::plot_dir(dir.path()).unwrap();
+    let files = cdsim::studies::plot::plot_dir(dir.path()).unwrap().files;
     let table = cdsim::studies::sweep::table::Table::of(&records).unwrap();
     let curves = cdsim::studies::plot::curves(&table, "physics.friction");
     for (variant, points) in &curves {
@@ -484,6 +536,18 @@ fn sweep_files_that_would_lose_or_mislabel_a_case_are_refused_before_anything_ru
         "set = { \"controller.mode\" = \"cms_only\", \"physics.friction\" = 0.3 }",
     );
     refused(&variant, "which [grid] varies");
+    // Labels that would share a file name and an entity path; labels of other scripts are
+    // kept as they are (α, β).
+    let labels = |a: &str, b: &str| {
+        smoke_text()
+            .replace("label = \"cds_cms\"", &format!("label = {a:?}"))
+            .replace("label = \"cms_only\"", &format!("label = {b:?}"))
+    };
+    refused(&labels("a b", "a_b"), "would name the same files");
+    refused(&labels("???", "b"), "no letter or digit");
+    let greek = sweep_of(&labels("α", "β")).unwrap();
+    assert_eq!(greek.case(0).params[0].1, ParamValue::Text("α".into()));
+    assert_eq!(cdsim::studies::sweep::spec::stem("β 2"), "β_2");
     // Counts past the limit, or past usize, before anything proportional is allocated.
     refused(
         &smoke_text().replace("samples = 2", "samples = 1000000000"),
@@ -579,4 +643,118 @@ fn a_log_or_folder_that_is_not_this_sweep_s_is_refused_naming_file_and_line() {
     let before = std::fs::read(&log).unwrap();
     sweep::merge(std::slice::from_ref(&shard), &dir.path().join("ours")).unwrap();
     assert_eq!(std::fs::read(&log).unwrap(), before);
+}
+
+/// A two-case sweep file beside `dir`, its base the shipped hole_z, in absolute terms.
+fn two_case_sweep(dir: &Path) -> PathBuf {
+    let text = smoke_text()
+        .replace(
+            "base = \"../scenarios/hole_z.toml\"",
+            &format!("base = {:?}", assets().join("scenarios/hole_z.toml")),
+        )
+        .replace("samples = 2", "samples = 1")
+        .replace("\"physics.friction\" = [0.2, 0.6]", "")
+        .replace(
+            "\"task.hole_position_error[0]\" = { uniform = [0.0, 0.001] }",
+            "",
+        );
+    let file = dir.join("two.toml");
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+#[test]
+fn plots_read_the_stored_sweep_from_any_folder_and_say_what_they_cannot_draw() {
+    let tmp = tempfile::tempdir().unwrap();
+    let work = tmp.path().join("work");
+    let other = tmp.path().join("other");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::create_dir_all(&other).unwrap();
+    let file = two_case_sweep(&work);
+    let run = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .current_dir(&work)
+        .args(["sweep", "two.toml", "--out", "out"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let plot = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cdsim"))
+            .current_dir(&other)
+            .arg("plot")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    // Two cases that differ only in their variant: no curve, and it says so.
+    let out = plot(&["../work/out"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("no curve to draw"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The front from another folder: the stored paths are absolute, the base from its text.
+    let out = plot(&["../work/out", "--front", "front"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(other.join("front.png").exists());
+    // The sweep file edited since: refused, unless the stored text is asked for.
+    std::fs::write(
+        &file,
+        std::fs::read_to_string(&file).unwrap() + "# edited\n",
+    )
+    .unwrap();
+    fails_with(
+        &plot(&["../work/out", "--front", "front"]),
+        &["two.toml", "changed since the sweep", "--use-stored"],
+    );
+    let out = plot(&["../work/out", "--front", "front", "--use-stored"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // A folder that is not there, or not a sweep's.
+    fails_with(&plot(&["../work/nothing"]), &["nothing", "no such folder"]);
+    fails_with(&plot(&["../work"]), &["not a sweep's output folder"]);
+}
+
+#[test]
+fn an_output_folder_deleted_mid_sweep_stops_the_sweep_with_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let file = assets().join("sweeps/smoke.toml");
+    let child = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+        .args(["sweep", file.to_str().unwrap(), "--threads", "1", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let log = out.join("summaries.jsonl");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&log).map_or(0, |t| t.lines().count()) < 1 {
+        assert!(t0.elapsed().as_secs() < 120, "no case finished");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+    let done = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(!done.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("deleted or moved while the sweep ran"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
 }

@@ -101,18 +101,27 @@ impl Row {
     }
 }
 
-/// Runs the study on `scenario`, printing each row as it is done; returns all rows.
-pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Vec<Row>> {
+/// Runs the study on `scenario`, printing each row as it is done and, with `json`, rewriting
+/// that file with the rows so far after each run (a setting's deviations are `null` until its
+/// finest value has run); returns all rows. Every value and the JSON path are checked before
+/// the first run.
+pub fn run(
+    scenario: &Scenario,
+    study: &Study,
+    out: &mut dyn Write,
+    json: Option<&std::path::Path>,
+) -> Result<Vec<Row>> {
+    let write_json = |rows: &[Row]| -> Result<()> {
+        let Some(path) = json else { return Ok(()) };
+        let text = serde_json::to_string_pretty(rows)
+            .map_err(|e| Error::serialise(path, "the study's rows", e))?;
+        crate::studies::sweep::table::write_atomically(path, (text + "\n").as_bytes())
+    };
     let io = |cause| Error::Io {
         path: "stdout".into(),
         what: "cannot print",
         cause,
     };
-    writeln!(
-        out,
-        "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | probe-stiffness error | F/T vs K_c·Δx | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-    )
-    .map_err(io)?;
     let mode = scenario.spec().controller.cds.mode;
     // Every value is checked before the first run.
     let variants: Vec<Vec<Scenario>> = study
@@ -120,7 +129,22 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
         .iter()
         .map(|(knob, values)| values.iter().map(|&v| knob.apply(scenario, v)).collect())
         .collect::<Result<_>>()?;
+    for (knob, values) in &study.axes {
+        if values.is_empty() {
+            return Err(Error::Request {
+                path: scenario.path.clone(),
+                message: format!("{}: no value to try", knob.field()),
+            });
+        }
+    }
     let mut rows = Vec::new();
+    write_json(&rows)?;
+    writeln!(
+        out,
+        "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | probe-stiffness error | F/T vs K_c·Δx | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    )
+    .map_err(io)?;
+
     for ((knob, values), scenarios) in study.axes.iter().zip(&variants) {
         let mut axis = Vec::new();
         for (&v, s) in values.iter().zip(scenarios) {
@@ -144,6 +168,7 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
                 pressed_error,
                 wall_time_s,
             });
+            write_json(&[&rows[..], &axis[..]].concat())?;
         }
         let finest = axis.last().map(Row::forces).unwrap_or_default();
         for r in &mut axis {
@@ -173,6 +198,7 @@ pub fn run(scenario: &Scenario, study: &Study, out: &mut dyn Write) -> Result<Ve
             .map_err(io)?;
         }
         rows.extend(axis);
+        write_json(&rows)?;
     }
     Ok(rows)
 }

@@ -106,6 +106,10 @@ impl CostFunction for Cost<'_> {
     }
 }
 
+/// The largest budget excess still called within the budget (0.05°): the penalty is smooth, so
+/// the optimum may sit a hair beyond it.
+pub const FEASIBLE_EXCESS_RAD: f64 = 8.7e-4;
+
 /// The result of `cdsim optimise-posture`.
 #[derive(Clone, Debug, Serialize)]
 pub struct PostureOptimum {
@@ -122,6 +126,9 @@ pub struct PostureOptimum {
     /// Largest violation of the budget (rad; 0 when within) and of the held tasks (m, rad).
     pub budget_excess_rad: f64,
     pub task_residual: f64,
+    /// Whether every joint ends within the budget (excess below [`FEASIBLE_EXCESS_RAD`]); when
+    /// not, the task's own motion needs more than the budget, by about `budget_excess_rad`.
+    pub feasible: bool,
     pub starts: usize,
     #[serde(flatten)]
     pub metrics: NaturalnessSummary,
@@ -134,10 +141,12 @@ pub fn optimise(
     starts: usize,
     seed: u64,
 ) -> Result<PostureOptimum> {
-    if !(budget_deg.is_finite() && budget_deg >= 0.0) {
+    // A joint cannot move more than half a turn from its start in any useful sense, and a
+    // budget past every joint range only slows the search down.
+    if !(budget_deg.is_finite() && (0.0..=180.0).contains(&budget_deg)) {
         return Err(Error::Request {
             path: scenario.path.clone(),
-            message: format!("--budget must be ≥ 0 degrees, got {budget_deg}"),
+            message: format!("--budget must be in [0, 180] degrees, got {budget_deg}"),
         });
     }
     let cell = scenario.cell();
@@ -220,6 +229,7 @@ pub fn optimise(
     let mut n = Naturalness::new(scenario, q0);
     n.record(&q);
     let (_, e) = problem.tasks(&q);
+    let excess = (q - q0).amax().max(problem.budget) - problem.budget;
     Ok(PostureOptimum {
         budget_deg,
         e_k: problem.e_k(&q, k_cms),
@@ -233,7 +243,8 @@ pub fn optimise(
             .copied()
             .collect(),
         k_cms,
-        budget_excess_rad: (q - q0).amax().max(problem.budget) - problem.budget,
+        budget_excess_rad: excess,
+        feasible: excess <= FEASIBLE_EXCESS_RAD,
         task_residual: e.amax(),
         starts: starts.max(1),
         metrics: n.summary(),
@@ -279,6 +290,15 @@ impl std::fmt::Display for PostureOptimum {
             self.budget_excess_rad.to_degrees(),
             self.task_residual
         )?;
+        if !self.feasible {
+            writeln!(
+                f,
+                "  INFEASIBLE          the task's own motion needs {:.2}° more than the budget: \
+                 give --budget ≥ {:.1}",
+                self.budget_excess_rad.to_degrees(),
+                (self.budget_deg + self.budget_excess_rad.to_degrees() + 0.05).ceil()
+            )?;
+        }
         writeln!(
             f,
             "  margin, manipulability, gravity  {:.3}; {:.4} / {:.4}; ×{:.3}",

@@ -172,22 +172,37 @@ pub fn curves(t: &Table, param: &str) -> Curves {
     out
 }
 
-fn file_stem(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect::<String>()
-        .trim_matches('_')
-        .to_owned()
-}
+use crate::studies::sweep::spec::stem as file_stem;
 
 /// Draws every plot of the sweep in `dir` into `dir/plots`; returns the files written.
-pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>> {
-    let records = table::read_records(&dir.join("summaries.jsonl"))?;
+pub fn plot_dir(dir: &Path) -> Result<Plots> {
+    let not_a_sweep = |message: &str| Error::Request {
+        path: dir.to_owned(),
+        message: message.into(),
+    };
+    if !dir.is_dir() {
+        return Err(not_a_sweep("no such folder"));
+    }
+    let manifest_path = dir.join("sweep.json");
+    let log_path = dir.join("summaries.jsonl");
+    if !manifest_path.exists() {
+        return Err(not_a_sweep(
+            "is not a sweep's output folder (no sweep.json)",
+        ));
+    }
+    let manifest = crate::studies::sweep::read_manifest(&manifest_path)?;
+    let log = table::read_log(&log_path)?;
+    table::check_records(
+        &log_path,
+        &log.records,
+        manifest.cases_total,
+        Some(&manifest.expansion(&manifest_path)?),
+    )?;
+    let records: Vec<CaseRecord> = log.records.into_iter().map(|(_, r)| r).collect();
     if records.is_empty() {
-        return Err(Error::Request {
-            path: dir.to_owned(),
-            message: "no finished cases in summaries.jsonl".into(),
-        });
+        return Err(not_a_sweep(
+            "no finished case yet in summaries.jsonl (is the sweep still starting?)",
+        ));
     }
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let t = Table::of(&records)?;
@@ -243,7 +258,24 @@ pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>> {
         }
     }
     written.push(log_rrd(&out.join("sweep.rrd"), &t, &d)?);
-    Ok(written)
+    let note = d.params.is_empty().then(|| {
+        format!(
+            "no numeric parameter takes two values in these {} case(s): no curve to draw, only \
+             the recording",
+            records.len()
+        )
+    });
+    Ok(Plots {
+        files: written,
+        note,
+    })
+}
+
+/// What `plot` wrote, and why it wrote less than usual.
+#[derive(Clone, Debug)]
+pub struct Plots {
+    pub files: Vec<PathBuf>,
+    pub note: Option<String>,
 }
 
 /// The metrics that go into the sweep's recording, one time series per variant each.
@@ -516,7 +548,7 @@ pub fn front_points(records: &[CaseRecord], variant: &str) -> Vec<(f64, f64)> {
 
 /// e_K against posture change for the sweeps in `dirs` (each one experiment, variants `cds_cms`
 /// over w and `cms_only`), into `stem`.png and .svg; returns the files.
-pub fn front(dirs: &[PathBuf], stem: &Path) -> Result<Vec<PathBuf>> {
+pub fn front(dirs: &[PathBuf], stem: &Path, use_stored: bool) -> Result<Vec<PathBuf>> {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let mut curves = Vec::new();
     let mut offline = Vec::new();
@@ -532,9 +564,21 @@ pub fn front(dirs: &[PathBuf], stem: &Path) -> Result<Vec<PathBuf>> {
             front_points(&records, "cms_only"),
         ));
         // The offline optimum at budgets of joint change, on the sweep's base scenario.
-        let manifest = crate::studies::sweep::read_manifest(&d.join("sweep.json"))?;
-        let sweep = crate::studies::sweep::Sweep::load(&manifest.sweep_file)?;
-        let scenario = crate::scenario::loaded::Scenario::load(&sweep.base_path)?;
+        // from the base scenario's text as the sweep ran it, wherever the folder is now.
+        let manifest_path = d.join("sweep.json");
+        let manifest = crate::studies::sweep::read_manifest(&manifest_path)?;
+        if let Some(f) = manifest.changed_files().first().filter(|_| !use_stored) {
+            return Err(Error::Request {
+                path: f.clone(),
+                message: format!(
+                    "changed since the sweep in {} ran: its results are of the text stored in {}; \
+                     plot with that text with --use-stored, or run the sweep again",
+                    d.display(),
+                    manifest_path.display()
+                ),
+            });
+        }
+        let scenario = manifest.sweep()?.base;
         let mut points = Vec::new();
         for budget in OFFLINE_BUDGETS_DEG {
             let o = crate::studies::optimise::optimise(&scenario, budget, 12, 1)?;

@@ -18,86 +18,8 @@ use crate::error::{Error, Result};
 use crate::run::interrupt::Interrupt;
 use crate::run::runner::{PlantKind, RunJob};
 use crate::scenario::loaded::Scenario;
-pub use spec::{Case, ParamValue, Sweep};
+pub use spec::{Case, ParamValue, Shard, Sweep};
 use table::{CaseRecord, Table};
-
-/// Which cases a process runs: every `count`-th case of the expansion, from `index`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    pub index: usize,
-    pub count: usize,
-}
-
-impl Shard {
-    /// The whole sweep.
-    pub const ALL: Shard = Shard { index: 0, count: 1 };
-
-    /// `I/N`, 0 ≤ I < N.
-    pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        let (i, n) = s
-            .split_once('/')
-            .ok_or_else(|| format!("--shard {s:?}: write I/N, e.g. 0/4"))?;
-        let index: usize = i
-            .trim()
-            .parse()
-            .map_err(|_| format!("--shard {s:?}: I is not a number"))?;
-        let count: usize = n
-            .trim()
-            .parse()
-            .map_err(|_| format!("--shard {s:?}: N is not a number"))?;
-        Self::new(index, count).map_err(|m| format!("--shard {s:?}: {m}"))
-    }
-
-    fn new(index: usize, count: usize) -> std::result::Result<Self, String> {
-        if count == 0 || index >= count {
-            return Err(format!("needs 0 ≤ I < N, got {index}/{count}"));
-        }
-        Ok(Self { index, count })
-    }
-
-    /// The shard a cluster scheduler assigned, from its environment: Slurm job arrays
-    /// (`SLURM_ARRAY_TASK_ID` less `SLURM_ARRAY_TASK_MIN`, of `SLURM_ARRAY_TASK_COUNT`) or a
-    /// Kubernetes Indexed Job (`JOB_COMPLETION_INDEX`, of `count`, the Job's `completions`,
-    /// which Kubernetes does not export). `None` when neither is set.
-    pub fn from_env(
-        get: impl Fn(&str) -> Option<String>,
-        count: Option<usize>,
-    ) -> std::result::Result<Option<Self>, String> {
-        let num = |name: &str| -> std::result::Result<Option<usize>, String> {
-            get(name)
-                .map(|v| {
-                    v.trim()
-                        .parse()
-                        .map_err(|_| format!("{name}={v:?} is not a number"))
-                })
-                .transpose()
-        };
-        if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
-            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-            let n = count
-                .or(num("SLURM_ARRAY_TASK_COUNT")?)
-                .ok_or("SLURM_ARRAY_TASK_ID is set but not SLURM_ARRAY_TASK_COUNT (or --shards)")?;
-            let i = id
-                .checked_sub(min)
-                .ok_or("SLURM_ARRAY_TASK_ID is below SLURM_ARRAY_TASK_MIN")?;
-            return Self::new(i, n)
-                .map(Some)
-                .map_err(|m| format!("Slurm array: {m}"));
-        }
-        if let Some(i) = num("JOB_COMPLETION_INDEX")? {
-            let n = count
-                .ok_or("JOB_COMPLETION_INDEX is set: give the Job's completions as --shards N")?;
-            return Self::new(i, n)
-                .map(Some)
-                .map_err(|m| format!("Indexed Job: {m}"));
-        }
-        Ok(None)
-    }
-
-    pub fn contains(&self, case: usize) -> bool {
-        case % self.count == self.index
-    }
-}
 
 /// Which cases keep a `.rrd` (in `DIR/rrd/case-NNNNN.rrd`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -129,12 +51,82 @@ pub struct SweepOptions {
 pub struct Manifest {
     /// `cdsim`'s version (and rapier's): results of another binary are not mixed.
     pub version: String,
+    /// Where the sweep file and its base scenario were (absolute), and their text then: resume
+    /// and `plot --front` use the text, from any folder.
     pub sweep_file: PathBuf,
     pub sweep_text: String,
+    #[serde(default)]
+    pub base_file: PathBuf,
     pub base_text: String,
     pub cases_total: usize,
     /// `None` for a merged table.
     pub shard: Option<Shard>,
+}
+
+impl Manifest {
+    /// The manifest of `sweep` run as `shard` (`None`: merged).
+    pub fn of(sweep: &Sweep, shard: Option<Shard>) -> Self {
+        let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
+        Self {
+            version: binary_version(),
+            sweep_file: absolute(&sweep.path),
+            sweep_text: sweep.text.clone(),
+            base_file: absolute(&sweep.base_path),
+            base_text: sweep.base_text.clone(),
+            cases_total: sweep.len(),
+            shard,
+        }
+    }
+
+    /// The sweep as it was when this folder was started, from the stored text.
+    pub fn sweep(&self) -> Result<Sweep> {
+        Sweep::from_texts(
+            &self.sweep_text,
+            &self.sweep_file,
+            &self.base_text,
+            &self.base_file,
+        )
+    }
+
+    /// The expansion of the stored sweep text (the base scenario is not needed for it), checked
+    /// against the stored case count.
+    pub fn expansion(&self, path: &Path) -> Result<spec::Expansion> {
+        let e = spec::parse(&self.sweep_text, &self.sweep_file)
+            .and_then(|s| {
+                spec::Expansion::new(&s).map_err(|m| Error::Parse {
+                    path: self.sweep_file.clone(),
+                    message: m,
+                })
+            })
+            .map_err(|e| Error::Parse {
+                path: path.to_owned(),
+                message: format!("the stored sweep text: {e}"),
+            })?;
+        if e.len() != self.cases_total {
+            return Err(Error::Parse {
+                path: path.to_owned(),
+                message: format!(
+                    "cases_total is {} but the stored sweep text expands to {} cases",
+                    self.cases_total,
+                    e.len()
+                ),
+            });
+        }
+        Ok(e)
+    }
+
+    /// The stored files that now read differently (a missing file is not a change: the folder
+    /// may have moved to another machine).
+    pub fn changed_files(&self) -> Vec<PathBuf> {
+        [
+            (&self.sweep_file, &self.sweep_text),
+            (&self.base_file, &self.base_text),
+        ]
+        .into_iter()
+        .filter(|(p, text)| std::fs::read_to_string(p).is_ok_and(|now| now != **text))
+        .map(|(p, _)| p.clone())
+        .collect()
+    }
 }
 
 /// The version string a manifest carries.
@@ -201,7 +193,18 @@ fn lock(dir: &Path) -> Result<std::fs::File> {
             Ok(f)
         }
         Err(std::fs::TryLockError::WouldBlock) => {
-            let holder = std::fs::read_to_string(&path).unwrap_or_default();
+            // The holder writes its pid just after it locks: give it a moment.
+            let mut holder = String::new();
+            for _ in 0..50 {
+                holder = std::fs::read_to_string(&path).unwrap_or_default();
+                if !holder.trim().is_empty() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            if holder.trim().is_empty() {
+                holder = "unknown".into();
+            }
             Err(Error::Request {
                 path: dir.to_owned(),
                 message: format!(
@@ -231,13 +234,15 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             ),
         });
     }
-    // Every case is checked before any runs: its fields, its controller kind, its cost.
-    let scenarios = sweep.validate()?;
-    for (case, s) in sweep.cases.iter().zip(&scenarios) {
+    // Every case of the shard is checked before any runs (its fields, its controller kind,
+    // its cost) and let go: a case is rebuilt from its index when it runs.
+    for i in sweep.expansion.indices(opts.shard) {
+        let case = sweep.case(i);
+        let s = sweep.scenario(&case)?;
         opts.registry
-            .check(s)
+            .check(&s)
             .and_then(|()| {
-                crate::run::cost::RunCost::of(s, PlantKind::Physics).check(s, opts.max_minutes)
+                crate::run::cost::RunCost::of(&s, PlantKind::Physics).check(&s, opts.max_minutes)
             })
             .map_err(|e| Error::Parse {
                 path: sweep.path.clone(),
@@ -249,24 +254,27 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             })?;
     }
     let dir = &opts.out;
-    std::fs::create_dir_all(dir).map_err(io(dir, "cannot create the output folder"))?;
-    let _lock = lock(dir)?;
-    let manifest = Manifest {
-        version: binary_version(),
-        sweep_file: sweep.path.clone(),
-        sweep_text: sweep.text.clone(),
-        base_text: sweep.base_text.clone(),
-        cases_total: sweep.cases.len(),
-        shard: Some(opts.shard),
-    };
+    let manifest = Manifest::of(sweep, Some(opts.shard));
     let manifest_path = dir.join("sweep.json");
     let results = ["summaries.jsonl", "results.csv", "results.parquet"];
-    if !manifest_path.exists() && results.iter().any(|f| dir.join(f).exists()) {
-        return Err(Error::Request {
-            path: dir.clone(),
-            message: "holds results but no sweep.json: not a sweep's folder; choose another --out"
-                .into(),
-        });
+    let not_a_sweep = || {
+        (!manifest_path.exists() && results.iter().any(|f| dir.join(f).exists())).then(|| {
+            Error::Request {
+                path: dir.clone(),
+                message:
+                    "holds results but no sweep.json: not a sweep's folder; choose another --out"
+                        .into(),
+            }
+        })
+    };
+    // Once before the lock (a user's folder is left as it was), once holding it.
+    if let Some(e) = not_a_sweep() {
+        return Err(e);
+    }
+    std::fs::create_dir_all(dir).map_err(io(dir, "cannot create the output folder"))?;
+    let _lock = lock(dir)?;
+    if let Some(e) = not_a_sweep() {
+        return Err(e);
     }
     if manifest_path.exists() {
         let old = read_manifest(&manifest_path)?;
@@ -275,15 +283,24 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             && old.base_text == manifest.base_text
             && old.shard == manifest.shard;
         if !same {
+            let why = if old.version != manifest.version {
+                format!("another binary ({})", old.version)
+            } else if old.shard != manifest.shard {
+                format!("another shard ({:?})", old.shard)
+            } else if old.sweep_file == manifest.sweep_file && old.base_file == manifest.base_file {
+                "this sweep before its sweep file or base scenario changed; resume with the \
+                 stored text with --use-stored"
+                    .to_owned()
+            } else {
+                format!(
+                    "another sweep ({}, not {})",
+                    old.sweep_file.display(),
+                    manifest.sweep_file.display()
+                )
+            };
             return Err(Error::Request {
                 path: dir.clone(),
-                message: format!(
-                    "holds results of another sweep, shard or binary ({} of {}, shard {:?}); \
-                     choose another --out",
-                    old.version,
-                    old.sweep_file.display(),
-                    old.shard
-                ),
+                message: format!("holds results of {why}; or choose another --out"),
             });
         }
     } else {
@@ -294,12 +311,7 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     }
     let log_path = dir.join("summaries.jsonl");
     let log = table::read_log(&log_path)?;
-    table::check_records(
-        &log_path,
-        &log.records,
-        sweep.cases.len(),
-        Some(&sweep.cases),
-    )?;
+    table::check_records(&log_path, &log.records, sweep.len(), Some(&sweep.expansion))?;
     if let Some((line, r)) = log
         .records
         .iter()
@@ -324,12 +336,12 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     }
     let mut records: Vec<CaseRecord> = log.records.into_iter().map(|(_, r)| r).collect();
     let done: std::collections::HashSet<usize> = records.iter().map(|r| r.case).collect();
-    let pending: Vec<usize> = (0..sweep.cases.len())
-        .filter(|&i| opts.shard.contains(i) && !done.contains(&i))
+    let pending: Vec<usize> = sweep
+        .expansion
+        .indices(opts.shard)
+        .filter(|i| !done.contains(i))
         .collect();
-    let in_shard = (0..sweep.cases.len())
-        .filter(|&i| opts.shard.contains(i))
-        .count();
+    let in_shard = sweep.expansion.indices(opts.shard).count();
 
     let interrupt = Interrupt::install()?;
     let log = Mutex::new(
@@ -369,8 +381,34 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             if interrupt.received().is_some() || write_error.lock().is_ok_and(|e| e.is_some()) {
                 return;
             }
-            let case = &sweep.cases[i];
-            let record = run_case(case, &scenarios[i], &interrupt, opts);
+            let gone = |slot: &Mutex<Option<Error>>| {
+                if log_path.exists() {
+                    return false;
+                }
+                if let Ok(mut e) = slot.lock() {
+                    e.get_or_insert(Error::Request {
+                        path: dir.clone(),
+                        message: "the output folder was deleted or moved while the sweep ran \
+                                  (summaries.jsonl is gone): stopped; the cases finished since \
+                                  are lost, run again to start over"
+                            .into(),
+                    });
+                }
+                true
+            };
+            if gone(&write_error) {
+                return;
+            }
+            let case = sweep.case(i);
+            let record = match sweep.scenario(&case) {
+                Ok(scenario) => run_case(&case, &scenario, &interrupt, opts),
+                Err(e) => CaseRecord {
+                    case: i,
+                    params: case.params.clone(),
+                    summary: None,
+                    error: Some(e.to_string()),
+                },
+            };
             if record
                 .summary
                 .as_ref()
@@ -396,6 +434,9 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             {
                 *slot = Some(e);
             }
+            if gone(&write_error) {
+                return;
+            }
             if let Ok(mut v) = new_records.lock() {
                 v.push(record);
             }
@@ -414,7 +455,7 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     records.extend(new_records);
     write_tables(dir, &records)?;
     Ok(SweepReport {
-        cases_total: sweep.cases.len(),
+        cases_total: sweep.len(),
         cases_in_shard: in_shard,
         resumed: done.len(),
         ran,
@@ -497,8 +538,35 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Vec<CaseRecord>, usize)> {
     let mut first: Option<(PathBuf, Manifest)> = None;
     let mut records: Vec<CaseRecord> = Vec::new();
     let mut seen = std::collections::HashMap::new();
-    for d in dirs {
-        let m = read_manifest(&d.join("sweep.json"))?;
+    let same_folder =
+        |a: &Path, b: &Path| match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => a == b,
+        };
+    for (k, d) in dirs.iter().enumerate() {
+        if let Some(earlier) = dirs[..k].iter().find(|e| same_folder(e, d)) {
+            return Err(Error::Request {
+                path: d.clone(),
+                message: format!("is given twice (also as {})", earlier.display()),
+            });
+        }
+        if same_folder(d, out) {
+            return Err(Error::Request {
+                path: out.to_owned(),
+                message:
+                    "is one of the shards: a merge never writes its inputs; choose another --out"
+                        .into(),
+            });
+        }
+        let manifest_path = d.join("sweep.json");
+        if !manifest_path.exists() {
+            return Err(Error::Request {
+                path: d.clone(),
+                message: "is not a sweep's folder (no sweep.json)".into(),
+            });
+        }
+        let m = read_manifest(&manifest_path)?;
+        let expansion = m.expansion(&manifest_path)?;
         if let Some((d0, m0)) = &first {
             let why = if m.version != m0.version {
                 Some(format!("binary {} vs {}", m.version, m0.version))
@@ -519,7 +587,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Vec<CaseRecord>, usize)> {
         }
         let log_path = d.join("summaries.jsonl");
         let log = table::read_log(&log_path)?;
-        table::check_records(&log_path, &log.records, m.cases_total, None)?;
+        table::check_records(&log_path, &log.records, m.cases_total, Some(&expansion))?;
+        if let Some((line, r)) = log
+            .records
+            .iter()
+            .find(|(_, r)| m.shard.is_some_and(|sh| !sh.contains(r.case)))
+        {
+            return Err(Error::Parse {
+                path: log_path.clone(),
+                message: format!("line {line}: case {} is not in shard {:?}", r.case, m.shard),
+            });
+        }
         for (_, r) in log.records {
             if let Some(other) = seen.insert(r.case, d.clone()) {
                 return Err(Error::Request {

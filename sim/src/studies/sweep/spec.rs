@@ -137,7 +137,8 @@ pub struct Case {
     pub edits: Vec<(String, toml::Value)>,
 }
 
-/// A loaded sweep file, expanded.
+/// A loaded sweep file, its expansion computed case by case: the case at an index is a pure
+/// function of the sweep file, so a shard expands, checks and holds only its own cases.
 #[derive(Clone, Debug)]
 pub struct Sweep {
     pub path: PathBuf,
@@ -149,7 +150,7 @@ pub struct Sweep {
     pub base_text: String,
     /// The base scenario, loaded and checked.
     pub base: Scenario,
-    pub cases: Vec<Case>,
+    pub expansion: Expansion,
 }
 
 fn fail(path: &Path, message: String) -> Error {
@@ -175,56 +176,124 @@ impl Sweep {
     /// As [`Self::load`], from text; `path` names it and anchors `base`.
     pub fn from_toml(text: &str, path: impl Into<PathBuf>) -> Result<Self> {
         let path = path.into();
-        let spec: SweepSpec =
-            toml::from_str(text).map_err(|e| fail(&path, e.to_string().trim_end().to_owned()))?;
-        let base_path = if spec.base.is_absolute() {
-            spec.base.clone()
-        } else {
-            path.parent().unwrap_or(Path::new(".")).join(&spec.base)
-        };
+        let spec = parse(text, &path)?;
+        let base_path = base_path(&spec, &path);
         let base_text = std::fs::read_to_string(&base_path).map_err(|cause| Error::Io {
             path: base_path.clone(),
             what: "cannot read the sweep's base scenario",
             cause,
         })?;
-        let base = Scenario::from_toml(&base_text, &base_path)?;
+        Self::from_texts(text, path, &base_text, base_path)
+    }
+
+    /// A sweep from its text and its base scenario's text (as a manifest stores them): `path`
+    /// and `base_path` name them in messages, and the base's path anchors its own files.
+    pub fn from_texts(
+        text: &str,
+        path: impl Into<PathBuf>,
+        base_text: &str,
+        base_path: impl Into<PathBuf>,
+    ) -> Result<Self> {
+        let path = path.into();
+        let base_path = base_path.into();
+        let spec = parse(text, &path)?;
+        let base = Scenario::from_toml(base_text, &base_path)?;
         check_paths(&spec, base.table()).map_err(|m| fail(&path, m))?;
-        let cases = expand(&spec).map_err(|m| fail(&path, m))?;
+        let expansion = Expansion::new(&spec).map_err(|m| fail(&path, m))?;
         Ok(Self {
             path,
             text: text.to_owned(),
             spec,
             base_path,
-            base_text,
+            base_text: base_text.to_owned(),
             base,
-            cases,
+            expansion,
+        })
+    }
+
+    /// The number of cases.
+    pub fn len(&self) -> usize {
+        self.expansion.len()
+    }
+
+    /// Whether the sweep has no case (it never has: every axis has a value).
+    pub fn is_empty(&self) -> bool {
+        self.expansion.len() == 0
+    }
+
+    /// Case `index` of the expansion (`index < len()`).
+    pub fn case(&self, index: usize) -> Case {
+        self.expansion.case(index)
+    }
+
+    /// The scenario of one case: the base with the case's values set, every field checked; an
+    /// error names the sweep file, the case and its parameters, and the field.
+    pub fn scenario(&self, case: &Case) -> Result<Scenario> {
+        self.base.with(&case.edits).map_err(|e| {
+            // The base scenario's own path would point at a file that does not hold the value.
+            let what = match &e {
+                Error::Parse { path, message } if *path == self.base_path => message.clone(),
+                Error::Field { path, cause } if *path == self.base_path => cause.to_string(),
+                other => other.to_string(),
+            };
+            fail(
+                &self.path,
+                format!(
+                    "case {} ({}): {what} (the base scenario {} with the case's values)",
+                    case.index,
+                    describe(&case.params),
+                    self.base_path.display()
+                ),
+            )
         })
     }
 
     /// Loads every case as a scenario (parsing, every field's check, the URDF limits) before
     /// anything runs; the first bad case is an error naming the sweep file, the case and its
-    /// parameters, and the field.
+    /// parameters, and the field. (For a whole sweep held in memory; a run checks its shard's
+    /// cases one at a time.)
     pub fn validate(&self) -> Result<Vec<Scenario>> {
-        self.cases
-            .iter()
-            .map(|c| {
-                self.base.with(&c.edits).map_err(|e| {
-                    fail(
-                        &self.path,
-                        format!("case {} ({}): {e}", c.index, describe(&c.params)),
-                    )
-                })
-            })
+        (0..self.len())
+            .map(|i| self.scenario(&self.case(i)))
             .collect()
     }
 
     /// The parameter names, in column order.
     pub fn param_names(&self) -> Vec<String> {
-        self.cases
-            .first()
-            .map(|c| c.params.iter().map(|(k, _)| k.clone()).collect())
-            .unwrap_or_default()
+        self.expansion.param_names()
     }
+}
+
+/// The sweep file's tables, an error naming the file.
+pub fn parse(text: &str, path: &Path) -> Result<SweepSpec> {
+    toml::from_str(text).map_err(|e| fail(path, e.to_string().trim_end().to_owned()))
+}
+
+/// `base`, relative to the sweep file unless absolute.
+fn base_path(spec: &SweepSpec, sweep_file: &Path) -> PathBuf {
+    if spec.base.is_absolute() {
+        spec.base.clone()
+    } else {
+        sweep_file
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&spec.base)
+    }
+}
+
+/// What a label or a swept path becomes in a file name and an entity path: letters and digits
+/// of any script kept, `-` kept, anything else one `_`, none at the ends (`"a b"` → `a_b`,
+/// `"α"` → `α`).
+pub fn stem(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        if c.is_alphanumeric() || c == '-' {
+            out.push(c);
+        } else if !out.ends_with('_') {
+            out.push('_');
+        }
+    }
+    out.trim_matches('_').to_owned()
 }
 
 /// `a = 1, b = "x"`.
@@ -274,8 +343,9 @@ fn check_paths(spec: &SweepSpec, base: &toml::Table) -> std::result::Result<(), 
     Ok(())
 }
 
-/// The most cases a sweep file may expand to: each case is checked (about 2.6 ms and 16 KB) and
-/// held before any runs, so ten million cases are hours and gigabytes before the first.
+/// The most cases a sweep file may expand to. A shard expands only its own cases, but a merge
+/// holds every record (a few KB each) and a single-shard run checks every case (about 2.6 ms)
+/// before the first: a million is gigabytes and 45 minutes already.
 pub const MAX_CASES: usize = 1_000_000;
 
 /// Variants × grid points × samples in checked arithmetic, refused past [`MAX_CASES`] naming
@@ -310,109 +380,260 @@ pub fn case_count(spec: &SweepSpec) -> std::result::Result<usize, String> {
     Ok(count)
 }
 
-fn expand(spec: &SweepSpec) -> std::result::Result<Vec<Case>, String> {
-    for (field, d) in &spec.draw {
-        d.check(field)?;
-    }
-    for (field, values) in &spec.grid {
-        if values.is_empty() {
-            return Err(format!("grid.\"{field}\" has no values"));
+/// The cases of a sweep file, computed one at a time: the variant outermost, then the grid
+/// (mixed radix, the last path fastest), the sample innermost.
+#[derive(Clone, Debug)]
+pub struct Expansion {
+    seed: u64,
+    samples: usize,
+    common: Vec<(String, toml::Value)>,
+    variants: Vec<Variant>,
+    grid: Vec<(String, Vec<toml::Value>)>,
+    draw: Vec<(String, Distribution)>,
+    grid_points: usize,
+    count: usize,
+}
+
+impl Expansion {
+    /// Checks the sweep's axes (draws, empty axes, samples, labels, one source per path) and
+    /// counts the cases ([`case_count`]); nothing proportional to the count is allocated.
+    pub fn new(spec: &SweepSpec) -> std::result::Result<Self, String> {
+        for (field, d) in &spec.draw {
+            d.check(field)?;
         }
-    }
-    let samples = spec.samples.unwrap_or(1);
-    if samples == 0 {
-        return Err("samples must be ≥ 1".into());
-    }
-    let mut labels = std::collections::HashSet::new();
-    for v in &spec.variant {
-        if !labels.insert(&v.label) {
-            return Err(format!("variant label {:?} appears twice", v.label));
+        for (field, values) in &spec.grid {
+            if values.is_empty() {
+                return Err(format!("grid.\"{field}\" has no values"));
+            }
         }
-    }
-    // One path, one source: a value set twice would be silently overridden by the later.
-    let mut sources: BTreeMap<&str, &str> = BTreeMap::new();
-    let sections = spec
-        .set
-        .keys()
-        .map(|k| (k, "set"))
-        .chain(spec.grid.keys().map(|k| (k, "grid")))
-        .chain(spec.draw.keys().map(|k| (k, "draw")));
-    for (path, section) in sections {
-        if let Some(first) = sources.insert(path, section) {
-            return Err(format!(
-                "\"{path}\" is in [{first}] and in [{section}]: give each path one source"
-            ));
+        let samples = spec.samples.unwrap_or(1);
+        if samples == 0 {
+            return Err("samples must be ≥ 1".into());
         }
-    }
-    for v in &spec.variant {
-        for path in v.set.keys() {
-            if let Some(section) = sources.get(path.as_str()).filter(|s| **s != "set") {
+        // A label names a file and an entity path: two labels with one stem would overwrite
+        // each other's plots and merge their series.
+        let mut stems: BTreeMap<String, &str> = BTreeMap::new();
+        for v in &spec.variant {
+            let st = stem(&v.label);
+            if st.is_empty() {
                 return Err(format!(
-                    "variant {:?} sets \"{path}\", which [{section}] varies: give each path one source",
+                    "variant label {:?} has no letter or digit to name its files by",
                     v.label
                 ));
             }
-        }
-    }
-    let count = case_count(spec)?;
-    let common: Vec<(String, toml::Value)> = spec
-        .set
-        .iter()
-        .map(|(f, v)| (f.clone(), v.clone()))
-        .collect();
-    let variants: Vec<Option<&Variant>> = if spec.variant.is_empty() {
-        vec![None]
-    } else {
-        spec.variant.iter().map(Some).collect()
-    };
-    let grid: Vec<(&String, &Vec<toml::Value>)> = spec.grid.iter().collect();
-    let grid_points: usize = grid.iter().map(|(_, v)| v.len()).product();
-    debug_assert!(variants.len() * grid_points * samples == count);
-    let draws: Vec<Vec<(String, f64)>> = (0..samples)
-        .map(|j| {
-            let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
-            rng.set_stream(j as u64);
-            spec.draw
-                .iter()
-                .map(|(f, d)| (f.clone(), d.sample(&mut rng)))
-                .collect()
-        })
-        .collect();
-    let mut cases = Vec::with_capacity(variants.len() * grid_points * samples);
-    for variant in &variants {
-        for g in 0..grid_points {
-            for draw in &draws {
-                let mut edits = common.clone();
-                let mut params = Vec::new();
-                if let Some(v) = variant {
-                    for (field, value) in &v.set {
-                        edits.push((field.clone(), value.clone()));
-                    }
-                    params.push(("variant".to_owned(), ParamValue::Text(v.label.clone())));
-                }
-                // Mixed radix over the grid, the last path fastest.
-                let mut rest = g;
-                let mut picks = vec![0; grid.len()];
-                for (i, (_, values)) in grid.iter().enumerate().rev() {
-                    picks[i] = rest % values.len();
-                    rest /= values.len();
-                }
-                for ((field, values), &k) in grid.iter().zip(&picks) {
-                    edits.push(((*field).clone(), values[k].clone()));
-                    params.push(((*field).clone(), ParamValue::of(&values[k])));
-                }
-                for (field, x) in draw {
-                    edits.push((field.clone(), toml::Value::Float(*x)));
-                    params.push((field.clone(), ParamValue::Number(*x)));
-                }
-                let index = cases.len();
-                cases.push(Case {
-                    index,
-                    params,
-                    edits,
+            if let Some(first) = stems.insert(st.clone(), &v.label) {
+                return Err(if first == v.label {
+                    format!("variant label {:?} appears twice", v.label)
+                } else {
+                    format!(
+                        "variant labels {first:?} and {:?} would name the same files and entity paths ({st}): make them differ in a letter or digit",
+                        v.label
+                    )
                 });
             }
         }
+        // One path, one source: a value set twice would be silently overridden by the later.
+        let mut sources: BTreeMap<&str, &str> = BTreeMap::new();
+        let sections = spec
+            .set
+            .keys()
+            .map(|k| (k, "set"))
+            .chain(spec.grid.keys().map(|k| (k, "grid")))
+            .chain(spec.draw.keys().map(|k| (k, "draw")));
+        let mut swept_stems: BTreeMap<String, &str> = BTreeMap::new();
+        for (path, section) in sections {
+            if let Some(first) = sources.insert(path, section) {
+                return Err(format!(
+                    "\"{path}\" is in [{first}] and in [{section}]: give each path one source"
+                ));
+            }
+            if section != "set"
+                && let Some(other) = swept_stems.insert(stem(path), path)
+            {
+                return Err(format!(
+                    "\"{other}\" and \"{path}\" would name the same plot files ({})",
+                    stem(path)
+                ));
+            }
+        }
+        for v in &spec.variant {
+            for path in v.set.keys() {
+                if let Some(section) = sources.get(path.as_str()).filter(|s| **s != "set") {
+                    return Err(format!(
+                        "variant {:?} sets \"{path}\", which [{section}] varies: give each path one source",
+                        v.label
+                    ));
+                }
+            }
+        }
+        let count = case_count(spec)?;
+        let grid_points = spec.grid.values().map(Vec::len).product();
+        Ok(Self {
+            seed: spec.seed,
+            samples,
+            common: spec
+                .set
+                .iter()
+                .map(|(f, v)| (f.clone(), v.clone()))
+                .collect(),
+            variants: spec.variant.clone(),
+            grid: spec
+                .grid
+                .iter()
+                .map(|(f, v)| (f.clone(), v.clone()))
+                .collect(),
+            draw: spec
+                .draw
+                .iter()
+                .map(|(f, d)| (f.clone(), d.clone()))
+                .collect(),
+            grid_points,
+            count,
+        })
     }
-    Ok(cases)
+
+    /// The number of cases.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Whether there is no case (never: every axis has a value and samples ≥ 1).
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The parameter names, in column order: `variant` (if any), the grid's, the draws'.
+    pub fn param_names(&self) -> Vec<String> {
+        let variant = (!self.variants.is_empty()).then(|| "variant".to_owned());
+        variant
+            .into_iter()
+            .chain(self.grid.iter().map(|(f, _)| f.clone()))
+            .chain(self.draw.iter().map(|(f, _)| f.clone()))
+            .collect()
+    }
+
+    /// Case `index` (`index < len()`, else a panic: the index is the caller's invariant).
+    pub fn case(&self, index: usize) -> Case {
+        assert!(index < self.count, "case {index} of {}", self.count);
+        let j = index % self.samples;
+        let g = (index / self.samples) % self.grid_points;
+        let v = index / (self.samples * self.grid_points);
+        let mut edits = self.common.clone();
+        let mut params = Vec::new();
+        if let Some(variant) = self.variants.get(v) {
+            for (field, value) in &variant.set {
+                edits.push((field.clone(), value.clone()));
+            }
+            params.push((
+                "variant".to_owned(),
+                ParamValue::Text(variant.label.clone()),
+            ));
+        }
+        let mut rest = g;
+        let mut picks = vec![0; self.grid.len()];
+        for (i, (_, values)) in self.grid.iter().enumerate().rev() {
+            picks[i] = rest % values.len();
+            rest /= values.len();
+        }
+        for ((field, values), &k) in self.grid.iter().zip(&picks) {
+            edits.push((field.clone(), values[k].clone()));
+            params.push((field.clone(), ParamValue::of(&values[k])));
+        }
+        // Draw j is the same for every variant and grid point: a stream of its own.
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(j as u64);
+        for (field, d) in &self.draw {
+            let x = d.sample(&mut rng);
+            edits.push((field.clone(), toml::Value::Float(x)));
+            params.push((field.clone(), ParamValue::Number(x)));
+        }
+        Case {
+            index,
+            params,
+            edits,
+        }
+    }
+
+    /// The indices of a shard's cases, in order.
+    pub fn indices(&self, shard: Shard) -> impl Iterator<Item = usize> + use<> {
+        (shard.index..self.count).step_by(shard.count)
+    }
+}
+
+/// Which cases a process runs: every `count`-th case of the expansion, from `index`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole sweep.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// `I/N`, 0 ≤ I < N.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("--shard {s:?}: write I/N, e.g. 0/4"))?;
+        let index: usize = i
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard {s:?}: I is not a number"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard {s:?}: N is not a number"))?;
+        Self::new(index, count).map_err(|m| format!("--shard {s:?}: {m}"))
+    }
+
+    fn new(index: usize, count: usize) -> std::result::Result<Self, String> {
+        if count == 0 || index >= count {
+            return Err(format!("needs 0 ≤ I < N, got {index}/{count}"));
+        }
+        Ok(Self { index, count })
+    }
+
+    /// The shard a cluster scheduler assigned, from its environment: Slurm job arrays
+    /// (`SLURM_ARRAY_TASK_ID` less `SLURM_ARRAY_TASK_MIN`, of `SLURM_ARRAY_TASK_COUNT`) or a
+    /// Kubernetes Indexed Job (`JOB_COMPLETION_INDEX`, of `count`, the Job's `completions`,
+    /// which Kubernetes does not export). `None` when neither is set.
+    pub fn from_env(
+        get: impl Fn(&str) -> Option<String>,
+        count: Option<usize>,
+    ) -> std::result::Result<Option<Self>, String> {
+        let num = |name: &str| -> std::result::Result<Option<usize>, String> {
+            get(name)
+                .map(|v| {
+                    v.trim()
+                        .parse()
+                        .map_err(|_| format!("{name}={v:?} is not a number"))
+                })
+                .transpose()
+        };
+        if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let n = count
+                .or(num("SLURM_ARRAY_TASK_COUNT")?)
+                .ok_or("SLURM_ARRAY_TASK_ID is set but not SLURM_ARRAY_TASK_COUNT (or --shards)")?;
+            let i = id
+                .checked_sub(min)
+                .ok_or("SLURM_ARRAY_TASK_ID is below SLURM_ARRAY_TASK_MIN")?;
+            return Self::new(i, n)
+                .map(Some)
+                .map_err(|m| format!("Slurm array: {m}"));
+        }
+        if let Some(i) = num("JOB_COMPLETION_INDEX")? {
+            let n = count
+                .ok_or("JOB_COMPLETION_INDEX is set: give the Job's completions as --shards N")?;
+            return Self::new(i, n)
+                .map(Some)
+                .map_err(|m| format!("Indexed Job: {m}"));
+        }
+        Ok(None)
+    }
+
+    pub fn contains(&self, case: usize) -> bool {
+        case % self.count == self.index
+    }
 }

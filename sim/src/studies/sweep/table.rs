@@ -353,7 +353,7 @@ pub fn check_records(
     path: &Path,
     records: &[(usize, CaseRecord)],
     total: usize,
-    expansion: Option<&[super::spec::Case]>,
+    expansion: Option<&super::spec::Expansion>,
 ) -> Result<()> {
     let bad = |line: usize, message: String| Error::Parse {
         path: path.to_owned(),
@@ -373,8 +373,8 @@ pub fn check_records(
                 format!("case {} is also on line {first}", r.case),
             ));
         }
-        if let Some(cases) = expansion
-            && cases[r.case].params != r.params
+        if let Some(expected) = expansion.map(|e| e.case(r.case).params)
+            && expected != r.params
         {
             return Err(bad(
                 *line,
@@ -382,7 +382,7 @@ pub fn check_records(
                     "case {}'s parameters ({}) are not the sweep's ({})",
                     r.case,
                     super::spec::describe(&r.params),
-                    super::spec::describe(&cases[r.case].params)
+                    super::spec::describe(&expected)
                 ),
             ));
         }
