@@ -37,14 +37,25 @@ fn features(args: &[&str]) -> BTreeMap<String, BTreeSet<String>> {
 
 #[test]
 fn the_cli_build_and_the_test_build_resolve_the_same_features() {
-    let run = features(&["-p", "cdsim", "-e", "normal,build"]);
+    same_features_as_the_tests("cdsim", "the CLI");
+}
+
+/// `pip install ./python` builds the `cdsim-python` package alone: after the tests, it must
+/// compile that crate only.
+#[test]
+fn the_python_build_and_the_test_build_resolve_the_same_features() {
+    same_features_as_the_tests("cdsim-python", "the Python package");
+}
+
+fn same_features_as_the_tests(package: &str, what: &str) {
+    let run = features(&["-p", package, "-e", "normal,build"]);
     let test = features(&["--workspace", "-e", "normal,build,dev"]);
     assert!(run.len() > 100, "cargo tree listed {} packages", run.len());
     let differ: Vec<String> = run
         .iter()
         .filter_map(|(p, f)| {
             let t = test.get(p)?;
-            (t != f).then(|| format!("{p}: cli {f:?}, tests {t:?}"))
+            (t != f).then(|| format!("{p}: {what} {f:?}, tests {t:?}"))
         })
         .collect();
     assert!(

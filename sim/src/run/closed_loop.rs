@@ -23,11 +23,12 @@ use crate::error::{Error, Result};
 use crate::metrics::control::ControlMetrics;
 use crate::metrics::insertion::InsertionMetrics;
 use crate::metrics::naturalness::Naturalness;
-use crate::run::events::InsertionEvents;
+use crate::run::events::{Event, InsertionEvents};
 use crate::run::observer::{Observer, Tick, TickOutput};
 use crate::run::plant::{Plant, Sample};
 use crate::run::summary::{FinalState, RunInfo, Stop, Summary};
 use crate::scenario::loaded::Scenario;
+use crate::scenario::scene::TipState;
 use crate::scenario::trajectory::InsertionTrajectory;
 
 /// A run's fixed inputs: the scenario's cell, start, task references and timing.
@@ -59,6 +60,74 @@ pub struct Run {
     /// Each joint's effort limit from the URDF (N·m): the bound of a command's feed-forward
     /// torque.
     pub effort_limits: CellVector,
+}
+
+/// The loop between two ticks: its metrics, event detector and last sample ([`Run::start`]).
+pub struct LoopState {
+    control: ControlMetrics,
+    naturalness: Naturalness,
+    insertion: Option<InsertionMetrics>,
+    detector: InsertionEvents,
+    events: Vec<Event>,
+    reports: Vec<(&'static str, f64)>,
+    name: String,
+    measured: Sample,
+    tip: Option<TipState>,
+    plant_kind: crate::run::plant::PlantKind,
+    started: Instant,
+    stop: Stop,
+    error: Option<String>,
+    last: Option<TickOutput>,
+    asked_ignored: bool,
+    step: u64,
+    ended: bool,
+}
+
+impl LoopState {
+    /// Ticks done.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    /// Whether the run has ended (every tick, or an error).
+    pub fn ended(&self) -> bool {
+        self.ended
+    }
+
+    /// The last sample: the state after the last tick (before the first, the start).
+    pub fn measured(&self) -> &Sample {
+        &self.measured
+    }
+
+    /// Where the tip was in the last sample (`None` before the first tick).
+    pub fn tip(&self) -> Option<TipState> {
+        self.tip
+    }
+
+    /// The events of the last tick.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Ends a run that has not ended at `t` for `e`, as an observer's error does (an
+    /// interruption is [`Stop::Interrupted`]).
+    pub fn end(&mut self, e: Error, t: f64) {
+        if !self.ended {
+            self.fail(e, t);
+        }
+    }
+
+    fn fail(&mut self, e: Error, t: f64) {
+        self.error = Some(format!("at t = {t:.4} s: {e}"));
+        self.stop = match e {
+            Error::Interrupted { signal } => Stop::Interrupted { t, signal },
+            e => Stop::Failed {
+                t,
+                cause: e.to_string(),
+            },
+        };
+        self.ended = true;
+    }
 }
 
 impl Run {
@@ -118,161 +187,198 @@ impl Run {
         controller: &mut dyn Controller,
         observers: &mut [&mut dyn Observer],
     ) -> Summary {
-        let dt = self.dt();
+        let mut state = self.start(plant, controller);
+        while self.tick(&mut state, plant, controller, observers) {}
+        self.finish(state, plant)
+    }
+
+    /// The loop before its first tick, for a caller that steps it ([`Run::tick`], then
+    /// [`Run::finish`]); [`Run::execute`] is the three in a row.
+    pub fn start(&self, plant: &dyn Plant, controller: &dyn Controller) -> LoopState {
         let rate_hz = self.scenario.spec().controller.cds.rate_hz;
         let task = &self.scenario.spec().task;
         let start = plant.sample();
-        let mut control = ControlMetrics::new(
-            rate_hz,
-            task.sample_rate_hz,
-            task.hold,
-            start.q,
-            self.k_cms0,
-        );
-        let mut naturalness = Naturalness::new(&self.scenario, start.q);
-        let mut insertion = start
-            .contact
-            .is_some()
-            .then(|| InsertionMetrics::new(start, self.scenario.hole(), dt));
-        let mut detector = InsertionEvents::new(&self.scenario, &self.trajectory, dt);
-        let mut events = Vec::new();
-        let mut reports: Vec<(&'static str, f64)> = Vec::new();
-        let name = controller.name().to_owned();
-        let mut measured = start.clone();
-        let plant_kind = plant.kind();
-        let started = Instant::now();
-        let mut stop = Stop::Completed;
-        let mut error = None;
-        let mut last: Option<TickOutput> = None;
-        let mut asked_ignored = false;
-        'ticks: for step in 0..self.steps {
-            let t_control = step as f64 * dt;
-            // A controller that panics ends the run like one that errs: the summary and the
-            // recording so far are kept.
-            let ticked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                controller.tick(&measured.measurement(t_control))
-            }))
-            .unwrap_or_else(|panic| {
-                let what = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "a panic".into());
-                Err(cdsim_controller::Error::Invalid {
-                    field: "controller".into(),
-                    message: format!("it panicked: {what}"),
-                })
-            });
-            let command = match ticked.map_err(|e| e.to_string()).and_then(|c| {
-                c.check(&self.effort_limits)
-                    .map(|()| c)
-                    .map_err(|e| e.to_string())
-            }) {
-                Ok(command) => command,
-                Err(e) => {
-                    error = Some(format!("controller at t = {t_control:.4} s: {e}"));
-                    stop = Stop::Failed {
-                        t: t_control,
-                        cause: e,
-                    };
-                    break;
-                }
-            };
-            let out = TickOutput {
-                command,
-                k_cms: controller.k_cms().unwrap_or([f64::NAN; 2]),
-                diagnostics: match controller.diagnostics() {
-                    Some(d) => *d,
-                    None => self.assess(&command, &measured, t_control),
-                },
-                reported: controller.diagnostics().is_some(),
-            };
-            let sample = match plant.advance(&out.command, dt) {
-                Ok(sample) => sample,
-                Err(e) => {
-                    let name = plant_kind.name();
-                    error = Some(format!("{name} plant at t = {t_control:.4} s: {e}"));
-                    stop = match e {
-                        Error::Diverged(cause) => Stop::Diverged {
-                            t: t_control,
-                            cause,
-                        },
-                        e => Stop::Failed {
-                            t: t_control,
-                            cause: e.to_string(),
-                        },
-                    };
-                    break;
-                }
-            };
-            asked_ignored |=
-                out.command.damping_ratio.is_some() || out.command.tau_ff != CellVector::zeros();
-            last = Some(out);
-            let t = t_control + dt;
-            let tip = detector.tip(sample);
-            events.clear();
-            detector.detect(t_control, t, sample, &tip, &mut events);
-            reports.clear();
-            controller.report(&mut |key, value| reports.push((key, value)));
-            let tick = Tick {
-                step,
-                t_control,
-                t,
-                tip,
-                events: &events,
-                controller: &name,
-                reports: &reports,
-            };
-            let builtin: [Option<&mut dyn Observer>; 3] = [
-                Some(&mut control),
-                Some(&mut naturalness),
-                insertion.as_mut().map(|m| m as &mut dyn Observer),
-            ];
-            for o in builtin
-                .into_iter()
-                .flatten()
-                .chain(observers.iter_mut().map(|o| &mut **o))
-            {
-                if let Err(e) = o.observe(&tick, &out, sample) {
-                    error = Some(format!("at t = {t:.4} s: {e}"));
-                    stop = match e {
-                        Error::Interrupted { signal } => Stop::Interrupted { t, signal },
-                        e => Stop::Failed {
-                            t,
-                            cause: e.to_string(),
-                        },
-                    };
-                    break 'ticks;
-                }
-            }
-            measured.clone_from(sample);
+        LoopState {
+            control: ControlMetrics::new(
+                rate_hz,
+                task.sample_rate_hz,
+                task.hold,
+                start.q,
+                self.k_cms0,
+            ),
+            naturalness: Naturalness::new(&self.scenario, start.q),
+            insertion: start
+                .contact
+                .is_some()
+                .then(|| InsertionMetrics::new(start, self.scenario.hole(), self.dt())),
+            detector: InsertionEvents::new(&self.scenario, &self.trajectory, self.dt()),
+            events: Vec::new(),
+            reports: Vec::new(),
+            name: controller.name().to_owned(),
+            measured: start.clone(),
+            tip: None,
+            plant_kind: plant.kind(),
+            started: Instant::now(),
+            stop: Stop::Completed,
+            error: None,
+            last: None,
+            asked_ignored: false,
+            step: 0,
+            ended: self.steps == 0,
         }
-        let wall = started.elapsed().as_secs_f64();
+    }
+
+    /// One tick: the controller reads the last sample, its command goes to the plant, the events
+    /// are detected and the observers see it. False once the run has ended (every tick ran, or
+    /// an error stopped it: the summary says which).
+    pub fn tick(
+        &self,
+        state: &mut LoopState,
+        plant: &mut dyn Plant,
+        controller: &mut dyn Controller,
+        observers: &mut [&mut dyn Observer],
+    ) -> bool {
+        if state.ended {
+            return false;
+        }
+        let s = state;
+        let dt = self.dt();
+        let step = s.step;
+        let t_control = step as f64 * dt;
+        // A controller that panics ends the run like one that errs: the summary and the
+        // recording so far are kept.
+        let ticked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            controller.tick(&s.measured.measurement(t_control))
+        }))
+        .unwrap_or_else(|panic| {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic".into());
+            Err(cdsim_controller::Error::Invalid {
+                field: "controller".into(),
+                message: format!("it panicked: {what}"),
+            })
+        });
+        let command = match ticked.map_err(|e| e.to_string()).and_then(|c| {
+            c.check(&self.effort_limits)
+                .map(|()| c)
+                .map_err(|e| e.to_string())
+        }) {
+            Ok(command) => command,
+            Err(e) => {
+                s.error = Some(format!("controller at t = {t_control:.4} s: {e}"));
+                s.stop = Stop::Failed {
+                    t: t_control,
+                    cause: e,
+                };
+                s.ended = true;
+                return false;
+            }
+        };
+        let out = TickOutput {
+            command,
+            k_cms: controller.k_cms().unwrap_or([f64::NAN; 2]),
+            diagnostics: match controller.diagnostics() {
+                Some(d) => *d,
+                None => self.assess(&command, &s.measured, t_control),
+            },
+            reported: controller.diagnostics().is_some(),
+        };
+        let sample = match plant.advance(&out.command, dt) {
+            Ok(sample) => sample,
+            Err(e) => {
+                let name = s.plant_kind.name();
+                s.error = Some(format!("{name} plant at t = {t_control:.4} s: {e}"));
+                s.stop = match e {
+                    Error::Diverged(cause) => Stop::Diverged {
+                        t: t_control,
+                        cause,
+                    },
+                    e => Stop::Failed {
+                        t: t_control,
+                        cause: e.to_string(),
+                    },
+                };
+                s.ended = true;
+                return false;
+            }
+        };
+        s.asked_ignored |=
+            out.command.damping_ratio.is_some() || out.command.tau_ff != CellVector::zeros();
+        s.last = Some(out);
+        let t = t_control + dt;
+        let tip = s.detector.tip(sample);
+        s.tip = Some(tip);
+        s.events.clear();
+        s.detector.detect(t_control, t, sample, &tip, &mut s.events);
+        s.reports.clear();
+        let reports = &mut s.reports;
+        controller.report(&mut |key, value| reports.push((key, value)));
+        let tick = Tick {
+            step,
+            t_control,
+            t,
+            tip,
+            events: &s.events,
+            controller: &s.name,
+            reports: &s.reports,
+        };
+        let builtin: [Option<&mut dyn Observer>; 3] = [
+            Some(&mut s.control),
+            Some(&mut s.naturalness),
+            s.insertion.as_mut().map(|m| m as &mut dyn Observer),
+        ];
+        let mut failed = None;
+        for o in builtin
+            .into_iter()
+            .flatten()
+            .chain(observers.iter_mut().map(|o| &mut **o))
+        {
+            if let Err(e) = o.observe(&tick, &out, sample) {
+                failed = Some(e);
+                break;
+            }
+        }
+        s.measured.clone_from(sample);
+        s.step += 1;
+        s.ended = s.step >= self.steps;
+        if let Some(e) = failed {
+            s.fail(e, t);
+        }
+        !s.ended
+    }
+
+    /// The summary of the loop as it ended (or as far as it got).
+    pub fn finish(&self, state: LoopState, plant: &dyn Plant) -> Summary {
+        let s = state;
+        let wall = s.started.elapsed().as_secs_f64();
         let info = RunInfo {
             scenario: self.scenario.spec().name.clone(),
             description: self.scenario.spec().description.clone(),
-            controller: name,
+            controller: s.name,
             controller_parameters: self.controller_parameters.clone(),
             mode: self.mode,
-            plant: plant_kind,
-            rate_hz,
+            plant: s.plant_kind,
+            rate_hz: self.scenario.spec().controller.cds.rate_hz,
             k_des: self.k_desired,
             force_bound_n: self.force_bound_n,
             wall_time_s: wall,
         };
         let mut summary = Summary::build(
             &info,
-            &control,
-            naturalness.summary(),
-            insertion.map(|m| m.summary),
-            &self.final_state(last.as_ref()),
-            stop,
-            error,
+            &s.control,
+            s.naturalness.summary(),
+            s.insertion.map(|m| m.summary),
+            &self.final_state(s.last.as_ref()),
+            s.stop,
+            s.error,
         );
-        if let Some(what) = plant.ignores().filter(|_| asked_ignored) {
+        if let Some(what) = plant.ignores().filter(|_| s.asked_ignored) {
             summary
                 .warnings
-                .push(format!("the {} plant ignores {what}", plant_kind.name()));
+                .push(format!("the {} plant ignores {what}", s.plant_kind.name()));
         }
         summary
     }

@@ -34,6 +34,23 @@ impl Interrupt {
         Ok(Self { signal })
     }
 
+    /// A watch without handlers, raised by [`Self::raise`] (an embedding that handles signals
+    /// itself: the Python package turns a `KeyboardInterrupt` into this).
+    pub fn manual() -> Self {
+        Self {
+            signal: Arc::new(AtomicUsize::new(0)),
+        }
+    }
+
+    /// Stops the runs watching this at their next tick, as if `signal` had been received.
+    pub fn raise(&self, signal: Signal) {
+        let number = match signal {
+            Signal::Int => SIGINT,
+            Signal::Term => SIGTERM,
+        };
+        self.signal.store(number as usize, Ordering::SeqCst);
+    }
+
     /// The signal received so far, if any.
     pub fn received(&self) -> Option<i32> {
         match self.signal.load(Ordering::SeqCst) {

@@ -18,6 +18,8 @@ pub struct PaperController {
     trajectory: InsertionTrajectory,
     object_position: Vector3<f64>,
     k_desired: Matrix6,
+    /// Added to the trajectory's tool position (Σ_obj, m): an outer loop's correction.
+    target_offset: Vector3<f64>,
     last: Option<ControlOutput>,
 }
 
@@ -46,6 +48,7 @@ impl PaperController {
             trajectory: scenario.trajectory(&state.t_obj_tool),
             object_position: state.t_world_obj.translation.vector,
             k_desired: scenario.k_desired()?,
+            target_offset: Vector3::zeros(),
             last: None,
         })
     }
@@ -75,6 +78,25 @@ impl PaperController {
         &self.k_desired
     }
 
+    /// Replaces K_des (Σ_obj): an outer loop choosing the stiffness the controller realises.
+    /// Checked as the scenario's is: symmetric and positive definite.
+    pub fn set_k_desired(&mut self, k: Matrix6) -> Result<()> {
+        cdsim_controller::validate::stiffness_matrix("k_desired", &k).map_err(|cause| {
+            Error::Controller {
+                what: "PaperController::set_k_desired".into(),
+                cause,
+            }
+        })?;
+        self.k_desired = k;
+        Ok(())
+    }
+
+    /// Shifts the tool's target from the trajectory's by `offset` (Σ_obj, m) from the next
+    /// tick on.
+    pub fn set_target_offset(&mut self, offset: Vector3<f64>) {
+        self.target_offset = offset;
+    }
+
     /// The last tick's whole output (commands and diagnostics).
     pub fn last_output(&self) -> Option<&ControlOutput> {
         self.last.as_ref()
@@ -90,7 +112,11 @@ impl Controller for PaperController {
         let input = ControlInput {
             q_measured: m.q,
             object_position: self.object_position,
-            relative: self.trajectory.sample(m.t),
+            relative: {
+                let mut r = self.trajectory.sample(m.t);
+                r.pose.translation.vector += self.target_offset;
+                r
+            },
             k_desired: self.k_desired,
             k_desired_rate: Matrix6::zeros(),
         };

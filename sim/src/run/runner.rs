@@ -21,7 +21,7 @@ use cdsim_controller::interface::Controller;
 use crate::error::{Error, Result};
 use crate::physics::PhysicsPlant;
 use crate::record::{Recorder, RecorderOptions};
-use crate::run::closed_loop::Run;
+use crate::run::closed_loop::{LoopState, Run};
 use crate::run::controllers::Registry;
 use crate::run::cost::{DEFAULT_MAX_MINUTES, RunCost};
 use crate::run::interrupt::Interrupt;
@@ -236,6 +236,14 @@ impl<'a> RunJob<'a> {
     /// early. An error here is one that prevented a summary; a run that stopped early says so in
     /// [`Summary::stop`].
     pub fn execute(self, scenario: &Scenario) -> Result<Summary> {
+        let mut running = self.start(scenario)?;
+        while running.tick() {}
+        running.finish()
+    }
+
+    /// The run before its first tick, for a caller that steps it ([`Running::tick`], then
+    /// [`Running::finish`]; [`RunJob::execute`] is the three in a row).
+    pub fn start(self, scenario: &Scenario) -> Result<Running<'a>> {
         self.check_outputs(scenario)?;
         let mut run = Run::new(scenario, self.mode)?;
         if let Some(steps) = self.steps {
@@ -252,7 +260,7 @@ impl<'a> RunJob<'a> {
                 &builtin
             }
         };
-        let mut controller: Box<dyn Controller + 'a> = match self.controller {
+        let controller: Box<dyn Controller + 'a> = match self.controller {
             Some(c) => {
                 run.mode = None;
                 run.controller_parameters = serde_json::Value::Null;
@@ -270,7 +278,7 @@ impl<'a> RunJob<'a> {
                 registry.build(scenario, self.mode)?
             }
         };
-        let mut recorder = match &self.recording {
+        let recorder = match &self.recording {
             None => None,
             Some(p) => Some(Recorder::create(
                 p,
@@ -280,33 +288,95 @@ impl<'a> RunJob<'a> {
                 self.recorder,
             )?),
         };
-        let mut plant = build_plant(self.plant, &run)?;
-        let mut progress = self.progress.then(|| Progress::new(run.steps));
-        let mut interrupt = match self.interrupt {
+        let plant = build_plant(self.plant, &run)?;
+        let progress = self.progress.then(|| Progress::new(run.steps));
+        let interrupt = match self.interrupt {
             Some(i) => Some(i),
             None if self.interruptible => Some(Interrupt::install()?),
             None => None,
         };
-        let mut observers: Vec<&mut dyn Observer> = Vec::new();
-        if let Some(i) = interrupt.as_mut() {
+        let state = run.start(plant.as_ref(), controller.as_ref());
+        Ok(Running {
+            run,
+            plant,
+            controller,
+            recorder,
+            progress,
+            interrupt,
+            observers: self.observers,
+            summary: self.summary,
+            state,
+        })
+    }
+}
+
+/// A run that has started ([`RunJob::start`]): its plant, controller, recorder and loop.
+pub struct Running<'a> {
+    run: Run,
+    plant: Box<dyn Plant>,
+    controller: Box<dyn Controller + 'a>,
+    recorder: Option<Recorder>,
+    progress: Option<Progress>,
+    interrupt: Option<Interrupt>,
+    observers: Vec<&'a mut dyn Observer>,
+    summary: Option<PathBuf>,
+    state: LoopState,
+}
+
+impl<'a> Running<'a> {
+    /// One tick (the signal watch, the progress bar, the recorder and the job's observers see
+    /// it, in that order); false once the run has ended.
+    pub fn tick(&mut self) -> bool {
+        let mut observers: Vec<&mut dyn Observer> = Vec::with_capacity(3 + self.observers.len());
+        if let Some(i) = self.interrupt.as_mut() {
             observers.push(i);
         }
-        if let Some(p) = progress.as_mut() {
+        if let Some(p) = self.progress.as_mut() {
             observers.push(p);
         }
-        if let Some(r) = recorder.as_mut() {
+        if let Some(r) = self.recorder.as_mut() {
             observers.push(r);
         }
-        let mut extra = self.observers;
-        for o in extra.iter_mut() {
+        for o in self.observers.iter_mut() {
             observers.push(&mut **o);
         }
-        let summary = run.execute(plant.as_mut(), controller.as_mut(), &mut observers);
-        drop(observers);
-        if let Some(p) = &progress {
+        self.run.tick(
+            &mut self.state,
+            self.plant.as_mut(),
+            self.controller.as_mut(),
+            &mut observers,
+        )
+    }
+
+    /// The run's fixed inputs.
+    pub fn run(&self) -> &Run {
+        &self.run
+    }
+
+    /// The loop: its last sample, tip, events, ticks done.
+    pub fn state(&self) -> &LoopState {
+        &self.state
+    }
+
+    /// The controller (e.g. to hand it the next command).
+    pub fn controller_mut(&mut self) -> &mut (dyn Controller + 'a) {
+        self.controller.as_mut()
+    }
+
+    /// Ends the run now, as a signal or an observer's error would (`e` says why; a run that
+    /// has ended keeps how it ended).
+    pub fn stop(&mut self, e: Error) {
+        let t = self.state.step() as f64 * self.run.dt();
+        self.state.end(e, t);
+    }
+
+    /// The summary (written where the job said), the recording closed.
+    pub fn finish(self) -> Result<Summary> {
+        let summary = self.run.finish(self.state, self.plant.as_ref());
+        if let Some(p) = &self.progress {
             p.finish();
         }
-        let closed = recorder.map(|r| r.finish(&summary));
+        let closed = self.recorder.map(|r| r.finish(&summary));
         if let Some(p) = &self.summary {
             summary.write(p)?;
         }

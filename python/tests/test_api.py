@@ -1,0 +1,204 @@
+"""cdsim from Python: the same numbers as the CLI, a Python loop equal to the Rust one, and
+bad input refused with the CLI's messages."""
+
+import json
+import os
+import signal
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import cdsim
+from conftest import SHORT, scenario
+
+
+def without_timing(s: dict) -> dict:
+    return {k: v for k, v in s.items() if k != "timing"}
+
+
+@pytest.mark.parametrize("name", ["hole_x", "hole_y", "hole_z"])
+def test_run_equals_the_cli_summary_key_by_key(name, cdsim_bin, tmp_path):
+    out = tmp_path / "s.json"
+    subprocess.run([cdsim_bin, "run", scenario(name), "--summary", str(out), "--out",
+                    str(tmp_path / "r.rrd")], check=True, capture_output=True)
+    cli = json.loads(out.read_text())
+    py = cdsim.run(scenario(name))
+    assert set(py) == set(cli)
+    for key in cli:
+        if key != "timing":
+            assert py[key] == cli[key], key
+
+
+def test_a_python_loop_of_the_paper_controller_equals_cdsim_run():
+    p = scenario("hole_z")
+    reference = cdsim.run(p)
+    with cdsim.Sim(p) as sim:
+        controller = cdsim.PaperController(p)
+        obs = sim.reset()
+        ticks = 0
+        while not obs["done"]:
+            obs = sim.step(controller.tick(obs))
+            ticks += 1
+        looped = sim.summary()
+    assert ticks == sim.steps == 8000
+    # The controller is Python's now; everything it and the cell did is the same, bit for bit.
+    assert looped["controller"] == "python" and reference["controller"] == "cds"
+    for key in reference:
+        if key not in ("timing", "controller", "mode", "controller_parameters"):
+            assert looped[key] == reference[key], key
+    assert looped["success"] and obs["inserted"]
+
+
+def test_observations_are_the_cell_s_state():
+    with cdsim.Sim(scenario("hole_z"), overrides=SHORT) as sim:
+        obs = sim.reset()
+        assert obs["t"] == 0.0 and not obs["done"]
+        assert obs["q"].shape == obs["qdot"].shape == (14,)
+        assert obs["T_world_obj"].shape == obs["T_world_tool"].shape == (4, 4)
+        np.testing.assert_allclose(obs["T_world_tool"][3], [0, 0, 0, 1])
+        assert obs["wrench"].shape == (6,)
+        # 20 mm above the mouth at the start (the task's approach), off axis by the misalignment.
+        assert obs["depth"] == pytest.approx(-0.02, abs=1e-4)
+        hold = {"q_cmd": obs["q"], "k_joint": np.full(14, 300.0)}
+        o1 = sim.step(hold)
+        assert o1["t"] == pytest.approx(sim.dt)
+    with cdsim.Sim(scenario("hole_z"), plant="kinematic", overrides=SHORT) as sim:
+        assert sim.reset()["wrench"] is None
+
+
+def test_bad_commands_raise_value_error_naming_key_index_and_value():
+    with cdsim.Sim(scenario("hole_z"), overrides=SHORT) as sim:
+        obs = sim.reset()
+        good = {"q_cmd": obs["q"], "k_joint": np.full(14, 300.0)}
+        with pytest.raises(ValueError, match=r"command\['q_cmd'\]: shape \(3,\)"):
+            sim.step({**good, "q_cmd": np.zeros(3)})
+        k = np.full(14, 300.0)
+        k[3] = -1.0
+        with pytest.raises(ValueError, match=r"k_joint.*joint 4.*-1"):
+            sim.step({**good, "k_joint": k})
+        q = np.array(obs["q"])
+        q[9] = np.nan
+        with pytest.raises(ValueError, match=r"q_cmd.*joint 10.*NaN"):
+            sim.step({**good, "q_cmd": q})
+        with pytest.raises(ValueError, match="unknown key"):
+            sim.step({**good, "stiffness": 1})
+        with pytest.raises(ValueError, match="k_joint.*missing"):
+            sim.step({"q_cmd": obs["q"]})
+        # A refused command leaves the run as it was.
+        assert sim.step(good)["t"] == pytest.approx(sim.dt)
+
+
+def test_step_after_the_end_raises_and_the_summary_stays():
+    with cdsim.Sim(scenario("hole_z"), overrides={**SHORT, "task.duration": 0.01}) as sim:
+        obs = sim.reset()
+        while not obs["done"]:
+            obs = sim.step({"q_cmd": obs["q"], "k_joint": np.full(14, 300.0)})
+        with pytest.raises(RuntimeError, match="has ended"):
+            sim.step({"q_cmd": obs["q"], "k_joint": np.full(14, 300.0)})
+        assert sim.summary()["steps"] == 10
+        # reset() starts again.
+        assert sim.reset()["t"] == 0.0
+
+
+def test_overrides_and_bad_values_give_the_cli_s_messages(cdsim_bin, tmp_path):
+    with pytest.raises(ValueError, match="physics.friction"):
+        cdsim.run(scenario("hole_z"), overrides={"physics.friction": -1.0})
+    with pytest.raises(ValueError, match="physics.frictio"):
+        cdsim.Sim(scenario("hole_z"), overrides={"physics.frictio": 0.3})
+    bad = tmp_path / "bad.toml"
+    text = open(scenario("hole_z")).read().replace("friction = 0.4", "friction = -0.4")
+    bad.write_text(text.replace('urdf = "../urdf/', f'urdf = "{scenario("x").rsplit("/", 2)[0]}/urdf/'))
+    cli = subprocess.run([cdsim_bin, "run", str(bad)], capture_output=True, text=True)
+    with pytest.raises(ValueError) as e:
+        cdsim.run(str(bad))
+    assert cli.returncode != 0
+    assert str(e.value) in cli.stderr
+
+
+def test_a_python_controller_that_raises_ends_the_run_keeping_summary_and_recording(tmp_path):
+    rrd = tmp_path / "r.rrd"
+
+    def controller(obs):
+        if obs["t"] >= 0.05:
+            raise ZeroDivisionError("the policy failed")
+        return {"q_cmd": obs["q"], "k_joint": np.full(14, 300.0)}
+
+    with pytest.raises(ZeroDivisionError, match="the policy failed") as e:
+        cdsim.run(scenario("hole_z"), controller=controller, record=rrd, overrides=SHORT)
+    summary = e.value.summary
+    assert summary["stop"]["kind"] == "failed" and "the policy failed" in summary["error"]
+    assert summary["steps"] == 50
+    assert rrd.stat().st_size > 0
+    # The metrics are recorded at the task's sample rate (100 Hz): 0.05 s is 5 rows, and the end.
+    table = cdsim.read_recording(rrd, contents="/metrics/**")
+    assert table.num_rows >= 5
+
+
+def test_ctrl_c_raises_keyboard_interrupt_with_the_summary_and_a_readable_recording(tmp_path):
+    rrd = tmp_path / "r.rrd"
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt) as e:
+        cdsim.run(scenario("hole_z"), record=rrd)
+    timer.join()
+    summary = e.value.summary
+    assert summary["stop"]["kind"] == "interrupted" and summary["interrupted"]
+    assert 0 < summary["steps"] < 8000
+    assert cdsim.read_recording(rrd, contents="/metrics/**").num_rows > 0
+
+
+def test_a_python_controller_runs_and_its_diagnostics_are_reported():
+    p = scenario("hole_z")
+    paper = cdsim.PaperController(p, overrides=SHORT)
+    own = cdsim.run(p, controller=paper.tick, overrides=SHORT)
+    reference = cdsim.run(p, overrides=SHORT)
+    assert own["controller"] == "python"
+    assert own["e_K_final"] == reference["e_K_final"]
+    assert own["max_insertion_depth_m"] == reference["max_insertion_depth_m"]
+
+
+def test_the_paper_controller_s_diagnostics_and_setters():
+    p = scenario("hole_z")
+    c = cdsim.PaperController(p, mode="cms_only")
+    assert c.mode == "cms_only"
+    with cdsim.Sim(p, overrides=SHORT) as sim:
+        cmd = c.tick(sim.reset())
+    assert cmd["K_c"].shape == (6, 6) and np.allclose(cmd["K_c"], cmd["K_c"].T, rtol=1e-9)
+    assert 0 < cmd["e_K"] < 2 and len(cmd["k_cms"]) == 2
+    k = c.k_desired
+    assert np.allclose(np.diag(k)[:3], [300, 300, 1000])
+    c.set_translational_stiffness([500, 500, 2000])
+    assert np.allclose(np.diag(c.k_desired)[:3], [500, 500, 2000])
+    with pytest.raises(ValueError, match="positive definite"):
+        c.set_k_desired(-np.eye(6))
+    with pytest.raises(ValueError, match="mode"):
+        cdsim.PaperController(p, mode="fastest")
+
+
+def test_read_results_reads_a_sweep_table(cdsim_bin, tmp_path):
+    sweep = str(os.path.join(os.path.dirname(scenario("x")), "..", "sweeps", "smoke.toml"))
+    subprocess.run([cdsim_bin, "sweep", sweep, "--out", str(tmp_path / "s")], check=True,
+                   capture_output=True)
+    df = cdsim.read_results(tmp_path / "s")
+    assert len(df) == 8 and {"case", "variant", "physics.friction", "success"} <= set(df.columns)
+
+
+def test_ctrl_c_in_a_sim_loop_leaves_the_summary_and_recording(tmp_path):
+    rrd = tmp_path / "r.rrd"
+    p = scenario("hole_z")
+    sim = cdsim.Sim(p, record=rrd)
+    controller = cdsim.PaperController(p)
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        with sim:
+            obs = sim.reset()
+            while not obs["done"]:
+                obs = sim.step(controller.tick(obs))
+    timer.join()
+    summary = sim.summary()
+    assert summary["stop"]["kind"] == "failed" and "closed from Python" in summary["error"]
+    assert 0 < summary["steps"] < 8000
+    assert cdsim.read_recording(rrd, contents="/metrics/**").num_rows > 0

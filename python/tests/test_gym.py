@@ -1,0 +1,70 @@
+"""cdsim/PegInHole-v0: Gymnasium's own checker on both action spaces, seeded episodes
+reproducible, the reward and the episode's end as documented."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import cdsim.gym  # noqa: F401
+from conftest import scenario
+
+SHORT = {"task.duration": 1.0, "task.hold": 0.2, "task.insertion_time": 0.7}
+
+
+@pytest.mark.parametrize("action", ["impedance", "joint"])
+def test_check_env_passes(action):
+    env = gym.make("cdsim/PegInHole-v0", scenario=scenario("hole_z"), action=action, overrides=SHORT)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.action_space.shape == ((6,) if action == "impedance" else (28,))
+
+
+def episode(action, seed):
+    env = gym.make("cdsim/PegInHole-v0", scenario=scenario("hole_z"), action=action, overrides=SHORT)
+    obs, info = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    rows = [obs]
+    while True:
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        rows.append(np.append(obs, reward))
+        if terminated or truncated:
+            break
+    env.close()
+    return rows, info, terminated, truncated
+
+
+@pytest.mark.parametrize("action", ["impedance", "joint"])
+def test_a_seeded_random_episode_is_reproducible(action):
+    a, info_a, *_ = episode(action, 11)
+    b, info_b, *_ = episode(action, 11)
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert info_a["metrics"] == info_b["metrics"]
+    c, *_ = episode(action, 12)
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c))
+
+
+def test_the_paper_s_controller_through_the_impedance_actions_inserts_and_is_rewarded():
+    env = gym.make("cdsim/PegInHole-v0", scenario=scenario("hole_z"), action="impedance",
+                   overrides={"task.duration": 8.0}, hole_position_error=((0.0005, 0.0005), (0.0, 0.0)))
+    obs, info = env.reset(seed=0)
+    # No offset, the scenario's own stiffness: u = 0 for the offsets; k at 300/300/1000 N/m.
+    lo, hi = env.unwrapped.stiffness_range
+    u = lambda k: 2 * np.log(k / lo) / np.log(hi / lo) - 1  # noqa: E731
+    action = np.array([0, 0, 0, u(1000.0), u(300.0), u(300.0)], dtype=np.float32)
+    total = 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        if terminated or truncated:
+            break
+    assert terminated and info["inserted"] and info["metrics"]["success"]
+    # Progress of the whole hole's depth (and the 20 mm approach) and the bonus, no force penalty.
+    assert total > env.unwrapped.success_bonus
+    assert info["metrics"]["peak_contact_force_n"] > 0
+
+
+def test_a_control_period_that_is_not_whole_ticks_is_refused():
+    with pytest.raises(ValueError, match="whole number"):
+        gym.make("cdsim/PegInHole-v0", scenario=scenario("hole_z"), control_period=0.0105)
+    with pytest.raises(ValueError, match="scenario"):
+        gym.make("cdsim/PegInHole-v0")
