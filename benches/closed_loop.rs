@@ -22,6 +22,12 @@
 //!   `codegen-units = 1` for rapier3d and parry3d 26.5 / 285 µs against 29.7 / 300 µs then 28.6 /
 //!   380 µs (noise-sized, not adopted); rapier's `parallel` feature 28.9 / 481 µs against 26.8 /
 //!   290 µs (slower, not adopted).
+//! - 2026-12-17, the vendored rapier (`vendor/`), paired: four builds (pristine, 0002 alone,
+//!   0003 alone, both) run in turn, three rounds, `-- physics_tick --warm-up-time 1
+//!   --measurement-time 3`; medians of the rounds, free / in contact: pristine 34.3 / 383 µs,
+//!   0002 (inert limit rows) 32.6 / 377 µs, 0003 (leading columns) 29.5 / 367 µs, both 27.7 /
+//!   371 µs (free ×0.81; in contact within the rounds' spread, 366–394 µs). Summaries of the
+//!   three scenarios bit-identical to the pristine build's (every key but `timing`).
 
 use cdsim::physics::PhysicsPlant;
 use cdsim::record::{Recorder, RecorderOptions};

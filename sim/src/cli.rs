@@ -86,6 +86,18 @@ enum Command {
         /// Modes to check (default: every mode in the baseline).
         #[arg(long)]
         mode: Vec<Mode>,
+        /// The baseline file (default: assets/baselines/<name>.json; one scenario only).
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+        /// Also write a JUnit XML report here (a test case per metric per mode).
+        #[arg(long)]
+        junit: Option<PathBuf>,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Check a scenario that differs from the one blessed (the fields are still named).
+        #[arg(long)]
+        allow_changed_scenario: bool,
     },
     /// The paper's claim made physical: cds_cms vs cms_only vs fixed (same trace) as a table.
     Compare {
@@ -358,8 +370,22 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
         Command::Bless { scenarios, mode } => {
             baseline::bless(&scenarios, &mode, registry, &mut std::io::stdout())?
         }
-        Command::Check { scenarios, mode } => {
-            baseline::check(&scenarios, &mode, registry, &mut std::io::stdout())?
+        Command::Check {
+            scenarios,
+            mode,
+            baseline,
+            junit,
+            json,
+            allow_changed_scenario,
+        } => {
+            let opts = baseline::CheckOptions {
+                modes: mode,
+                baseline,
+                junit,
+                json,
+                allow_changed_scenario,
+            };
+            baseline::check(&scenarios, &opts, registry, &mut std::io::stdout())?;
         }
         Command::Compare {
             scenarios,

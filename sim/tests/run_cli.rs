@@ -488,3 +488,47 @@ fn converge_tabulates_each_setting_against_its_finest_value() {
         assert!(pressed > 0.0 && pressed < 0.1, "{r:?}");
     }
 }
+
+#[test]
+fn check_names_the_fields_of_a_scenario_changed_since_its_bless_and_reports_junit_even_then() {
+    let dir = tempfile::tempdir().unwrap();
+    let changed = scenario_with(dir.path(), |t| {
+        set(t, "physics", "friction", toml::Value::Float(0.55));
+    });
+    let baseline = assets().join("baselines/hole_z.json");
+    let junit = dir.path().join("check.xml");
+    let out = cdsim(&[
+        "check",
+        &changed,
+        "--baseline",
+        baseline.to_str().unwrap(),
+        "--junit",
+        junit.to_str().unwrap(),
+    ]);
+    fails_with(
+        &out,
+        &[
+            "differs from the scenario blessed",
+            "physics.friction",
+            "--allow-changed-scenario",
+        ],
+    );
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert!(
+        xml.contains("errors=\"1\"") && xml.contains("physics.friction"),
+        "{xml}"
+    );
+    // --baseline names one baseline.
+    let (z, y) = (
+        assets().join("scenarios/hole_z.toml"),
+        assets().join("scenarios/hole_y.toml"),
+    );
+    let out = cdsim(&[
+        "check",
+        z.to_str().unwrap(),
+        y.to_str().unwrap(),
+        "--baseline",
+        baseline.to_str().unwrap(),
+    ]);
+    fails_with(&out, &["--baseline names one baseline"]);
+}

@@ -79,7 +79,16 @@ fn run_sweep_bless_and_check_run_the_own_controller() {
             .replace("stiffness = 300.0", "stiffness = 150.0"),
     )
     .unwrap();
+    // Refused as another scenario than the one blessed, naming the field …
     let out = own(&["check", &p]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("stiffness") && stderr.contains("--allow-changed-scenario"),
+        "{stderr}"
+    );
+    // … and checked anyway when asked: a regression.
+    let out = own(&["check", &p, "--allow-changed-scenario"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("FAIL"));
 }

@@ -203,10 +203,14 @@ impl fmt::Display for Summary {
             f,
             "e_K initial / final / min",
             format!(
-                "{:.1} % / {:.1} % / {:.1} %",
+                "{:.1} % / {:.1} % / {:.1} %  (e_K = ‖K_c − K_des‖_F / ‖K_des‖_F){}",
                 100.0 * self.e_k_initial,
                 100.0 * self.e_k_final,
-                100.0 * self.e_k_min
+                100.0 * self.e_k_min,
+                match crate::scenario::paper::paper_e_k(&self.scenario) {
+                    Some(p) => format!("; the paper's final e_K here: {:.0} %", 100.0 * p),
+                    None => String::new(),
+                }
             ),
         )?;
         row(

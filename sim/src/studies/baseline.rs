@@ -230,7 +230,7 @@ pub fn load(path: &Path, scenario: &str) -> Result<BaselineFile> {
 }
 
 /// One row of a check.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize)]
 pub struct CheckRow {
     pub mode: String,
     pub metric: String,
@@ -440,27 +440,197 @@ pub fn bless(
     Ok(())
 }
 
-/// `cdsim check`: fresh physics runs against each scenario's baseline (the `modes` given, or every
-/// mode in the baseline); prints a line per mode and a table per failure; the error lists every
-/// scenario and mode past tolerance.
+/// How `cdsim check` runs and what it writes beside its table.
+#[derive(Clone, Debug, Default)]
+pub struct CheckOptions {
+    /// Modes to check (empty: every mode in the baseline).
+    pub modes: Vec<Mode>,
+    /// The baseline file (default: `assets/baselines/<name>.json` beside the scenario's folder);
+    /// only with one scenario.
+    pub baseline: Option<PathBuf>,
+    /// Write a JUnit XML report here: a test case per metric per mode.
+    pub junit: Option<PathBuf>,
+    /// Print one JSON object instead of the text.
+    pub json: bool,
+    /// Check a scenario whose settings differ from the ones blessed (they are still reported).
+    pub allow_changed_scenario: bool,
+}
+
+/// What one scenario's check found.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScenarioCheck {
+    pub scenario: String,
+    pub baseline: PathBuf,
+    /// The dotted paths of the scenario's settings that differ from the blessed ones.
+    pub changed_settings: Vec<String>,
+    pub rows: Vec<CheckRow>,
+    /// Wall-clock time of each mode's run (s).
+    pub wall_time_s: BTreeMap<String, f64>,
+}
+
+/// The leaves of two JSON values that differ, as dotted paths (`[i]` for array elements); a key
+/// only `b` has is not a difference (`a` is the older).
+pub fn differing_paths(a: &serde_json::Value, b: &serde_json::Value) -> Vec<String> {
+    fn walk(prefix: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+        use serde_json::Value;
+        let join = |k: &str| {
+            if prefix.is_empty() {
+                k.to_owned()
+            } else {
+                format!("{prefix}.{k}")
+            }
+        };
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+                for k in keys {
+                    match (x.get(k), y.get(k)) {
+                        (Some(u), Some(v)) => walk(&join(k), u, v, out),
+                        // A field the blessed settings lack is one added to cdsim since (at
+                        // its default then): not a change of the scenario.
+                        (None, Some(_)) => {}
+                        _ => out.push(join(k)),
+                    }
+                }
+            }
+            (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+                for (i, (u, v)) in x.iter().zip(y).enumerate() {
+                    walk(&format!("{prefix}[{i}]"), u, v, out);
+                }
+            }
+            _ if a != b => out.push(prefix.to_owned()),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", a, b, &mut out);
+    out
+}
+
+/// `cdsim check`: each scenario's modes run in the physics and compared with the baseline;
+/// prints a line per mode (the table of a failing one), or one JSON object with `--json`, and
+/// writes JUnit XML if asked. A scenario whose settings differ from the blessed ones is refused
+/// (naming the fields) unless `allow_changed_scenario`. An error when any metric is past its
+/// tolerance.
 pub fn check(
     paths: &[PathBuf],
-    modes: &[Mode],
+    opts: &CheckOptions,
     registry: &Registry,
     out: &mut dyn Write,
-) -> Result<()> {
+) -> Result<Vec<ScenarioCheck>> {
+    if opts.baseline.is_some() && paths.len() != 1 {
+        return Err(Error::Request {
+            path: opts.baseline.clone().unwrap_or_default(),
+            message: format!(
+                "--baseline names one baseline: give one scenario, not {}",
+                paths.len()
+            ),
+        });
+    }
+    if let Some(p) = &opts.junit {
+        // Writable before anything runs (and left as it was).
+        let existed = p.exists();
+        std::fs::OpenOptions::new()
+            .append(true)
+            .create(true)
+            .open(p)
+            .and_then(|_| {
+                if existed {
+                    Ok(())
+                } else {
+                    std::fs::remove_file(p)
+                }
+            })
+            .map_err(|cause| Error::Io {
+                path: p.clone(),
+                what: "cannot write the JUnit report",
+                cause,
+            })?;
+    }
+    let result = check_all(paths, opts, registry, out);
+    if let Some(p) = &opts.junit {
+        let xml = match &result {
+            Ok((checks, _)) => junit(checks),
+            Err(e) => junit_error(&e.to_string()),
+        };
+        crate::studies::sweep::table::write_atomically(p, xml.as_bytes())?;
+    }
+    let (checks, failed) = result?;
+    if opts.json {
+        let text = serde_json::to_string_pretty(&serde_json::json!({
+            "passed": failed.is_empty(),
+            "scenarios": checks,
+        }))
+        .map_err(|e| Error::serialise(Path::new("stdout"), "the check", e))?;
+        writeln!(out, "{text}").map_err(stdout_error)?;
+    }
+    if failed.is_empty() {
+        Ok(checks)
+    } else {
+        Err(Error::Request {
+            path: paths.first().cloned().unwrap_or_default(),
+            message: format!("contact-force regression in {}", failed.join(", ")),
+        })
+    }
+}
+
+/// A JUnit report of a check that could not run: one test case in error.
+fn junit_error(message: &str) -> String {
+    let m = xml_escape(message);
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"cdsim check\" tests=\"1\" failures=\"0\" errors=\"1\">\n  <testsuite name=\"cdsim check\" tests=\"1\" failures=\"0\" errors=\"1\">\n    <testcase classname=\"cdsim\" name=\"check\"><error message=\"{m}\" type=\"error\">{m}</error></testcase>\n  </testsuite>\n</testsuites>\n"
+    )
+}
+
+type Checked = (Vec<ScenarioCheck>, Vec<String>);
+
+fn check_all(
+    paths: &[PathBuf],
+    opts: &CheckOptions,
+    registry: &Registry,
+    out: &mut dyn Write,
+) -> Result<Checked> {
     let mut failed = Vec::new();
+    let mut checks = Vec::new();
     for path in paths {
         let scenario = Scenario::load(path)?;
         let name = scenario.spec().name.clone();
-        let file = baseline_path(path, &name);
+        let file = opts
+            .baseline
+            .clone()
+            .unwrap_or_else(|| baseline_path(path, &name));
         let shown = path.display().to_string();
         let base = load(&file, &shown)?;
-        let wanted: Vec<Entry> = if modes.is_empty() {
+        let settings = serde_json::to_value(scenario.spec())
+            .map_err(|e| Error::serialise(path, "the scenario's settings", e))?;
+        let changed = differing_paths(&base.settings, &settings);
+        if !changed.is_empty() {
+            let list = changed.join(", ");
+            if !opts.allow_changed_scenario {
+                return Err(Error::Baseline {
+                    path: file.clone(),
+                    message: format!(
+                        "{shown} differs from the scenario blessed in this baseline in {list}: \
+                         re-bless with `cdsim bless {shown}`, or check anyway with \
+                         --allow-changed-scenario"
+                    ),
+                });
+            }
+            if !opts.json {
+                writeln!(
+                    out,
+                    "{name}: the scenario differs from the blessed one in {list}"
+                )
+                .map_err(stdout_error)?;
+            }
+        }
+        let wanted: Vec<Entry> = if opts.modes.is_empty() {
             base.modes.keys().cloned().collect()
         } else {
-            modes.iter().map(|m| Entry::Paper(*m)).collect()
+            opts.modes.iter().map(|m| Entry::Paper(*m)).collect()
         };
+        let mut rows_all = Vec::new();
+        let mut wall = BTreeMap::new();
         for mode in wanted {
             let entry = base.modes.get(&mode).ok_or_else(|| Error::Baseline {
                 path: file.clone(),
@@ -469,28 +639,95 @@ pub fn check(
                 ),
             })?;
             let summary = run_entry(&scenario, &mode, registry)?;
+            wall.insert(mode.name().to_owned(), summary.timing.wall_time_s);
             let rows = compare(&mode, entry, &summary);
             let bad = rows.iter().filter(|r| !r.pass).count();
-            let mut report = if bad == 0 {
-                format!("{name} {mode}: ok\n")
-            } else {
-                format!("{name} {mode}: {bad} metric(s) past tolerance\n")
-            };
             if bad > 0 {
-                report.push_str(&table(&rows));
                 failed.push(format!("{name} {mode}"));
             }
-            out.write_all(report.as_bytes()).map_err(stdout_error)?;
+            if !opts.json {
+                let mut report = if bad == 0 {
+                    format!("{name} {mode}: ok\n")
+                } else {
+                    format!("{name} {mode}: {bad} metric(s) past tolerance\n")
+                };
+                if bad > 0 {
+                    report.push_str(&table(&rows));
+                }
+                out.write_all(report.as_bytes()).map_err(stdout_error)?;
+            }
+            rows_all.extend(rows);
         }
+        checks.push(ScenarioCheck {
+            scenario: name,
+            baseline: file,
+            changed_settings: changed,
+            rows: rows_all,
+            wall_time_s: wall,
+        });
     }
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(Error::Request {
-            path: paths.first().cloned().unwrap_or_default(),
-            message: format!("contact-force regression in {}", failed.join(", ")),
-        })
+    Ok((checks, failed))
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
+/// The checks as JUnit XML: a `testsuite` per scenario, a `testcase` per metric per mode
+/// (`classname` `<scenario>.<mode>`), a `failure` with value, baseline and tolerance.
+pub fn junit(checks: &[ScenarioCheck]) -> String {
+    let total: usize = checks.iter().map(|c| c.rows.len()).sum();
+    let failures: usize = checks
+        .iter()
+        .map(|c| c.rows.iter().filter(|r| !r.pass).count())
+        .sum();
+    let time: f64 = checks.iter().flat_map(|c| c.wall_time_s.values()).sum();
+    let mut x = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"cdsim check\" tests=\"{total}\" failures=\"{failures}\" errors=\"0\" time=\"{time:.3}\">\n"
+    );
+    for c in checks {
+        let fails = c.rows.iter().filter(|r| !r.pass).count();
+        let t: f64 = c.wall_time_s.values().sum();
+        x.push_str(&format!(
+            "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{fails}\" errors=\"0\" skipped=\"0\" time=\"{t:.3}\">\n",
+            xml_escape(&c.scenario),
+            c.rows.len()
+        ));
+        if !c.changed_settings.is_empty() {
+            x.push_str(&format!(
+                "    <properties><property name=\"changed_settings\" value=\"{}\"/></properties>\n",
+                xml_escape(&c.changed_settings.join(", "))
+            ));
+        }
+        for r in &c.rows {
+            let class = xml_escape(&format!("{}.{}", c.scenario, r.mode));
+            let name = xml_escape(&r.metric);
+            if r.pass {
+                x.push_str(&format!(
+                    "    <testcase classname=\"{class}\" name=\"{name}\" time=\"0\"/>\n"
+                ));
+            } else {
+                let msg = xml_escape(&format!(
+                    "{} = {} against the baseline {} (difference {:+}, tolerance {})",
+                    r.metric,
+                    r.now,
+                    r.baseline,
+                    r.now - r.baseline,
+                    r.tolerance
+                ));
+                x.push_str(&format!(
+                    "    <testcase classname=\"{class}\" name=\"{name}\" time=\"0\"><failure message=\"{msg}\" type=\"regression\">{msg}</failure></testcase>\n"
+                ));
+            }
+        }
+        x.push_str("  </testsuite>\n");
     }
+    x.push_str("</testsuites>\n");
+    x
 }
 
 /// `cdsim compare`: cds_cms, cms_only, the same-trace fixed profile and the isotropic stiffness of

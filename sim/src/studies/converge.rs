@@ -145,9 +145,15 @@ pub fn run(
     )
     .map_err(io)?;
 
+    let total: usize = study.axes.iter().map(|(_, v)| v.len()).sum();
+    let mut done = 0;
     for ((knob, values), scenarios) in study.axes.iter().zip(&variants) {
         let mut axis = Vec::new();
         for (&v, s) in values.iter().zip(scenarios) {
+            done += 1;
+            // A line per run on stderr: a study is minutes long, the table's row waits for its
+            // setting's finest value.
+            eprintln!("converge: run {done}/{total}: {} = {v}", knob.field());
             let t0 = Instant::now();
             let p = run_physics(s, mode)?.physics.unwrap_or_default();
             let wall_time_s = t0.elapsed().as_secs_f64();

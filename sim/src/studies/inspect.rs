@@ -87,6 +87,18 @@ pub struct InspectReport {
     pub k_joint: Vec<f64>,
     #[serde(rename = "K_c")]
     pub k_c: Vec<Vec<f64>>,
+    /// The desired stiffness K_des (Σ_obj), the scenario's `[stiffness]`.
+    #[serde(rename = "K_des")]
+    pub k_des: Vec<Vec<f64>>,
+    /// e_K = ‖K_c − K_des‖_F / ‖K_des‖_F at this configuration and stiffness.
+    #[serde(rename = "e_K")]
+    pub e_k: f64,
+    /// The paper's reported final e_K for this experiment, where it reports one.
+    #[serde(rename = "e_K_paper")]
+    pub e_k_paper: Option<f64>,
+    /// Where the report is taken: "start" (the run's first configuration, after
+    /// `task.misalignment_*`) or "given" (`--q-a`/`--q-b`).
+    pub at: &'static str,
     /// Projected translational ellipses of K_c, keyed "xy", "xz", "yz".
     pub ellipses: std::collections::BTreeMap<&'static str, EllipseReport>,
     /// What `cdsim run` of this scenario in the physics will cost ([`crate::cost`]).
@@ -101,9 +113,11 @@ pub fn condition_number(state: &DualArmState) -> f64 {
 }
 
 impl InspectReport {
-    /// The report at the scenario's initial joint angles and stiffness, or at `overrides`.
+    /// The report where a run starts (the scenario's start configuration, after the task's
+    /// misalignment) with its joint stiffness, or at `overrides`.
     pub fn of(scenario: &Scenario, overrides: &Overrides) -> Result<Self> {
-        let (qa0, qb0) = dual_arm::split(&scenario.q_init());
+        let start = scenario.start_configuration(&scenario.cell())?;
+        let (qa0, qb0) = dual_arm::split(&start);
         let q = dual_arm::join(
             &arm_override("--q-a", &overrides.q_a, qa0)?,
             &arm_override("--q-b", &overrides.q_b, qb0)?,
@@ -120,7 +134,11 @@ impl InspectReport {
                 CellVector::from_column_slice(v)
             }
         };
-        Self::new(scenario, &q, &k)
+        let mut r = Self::new(scenario, &q, &k)?;
+        if overrides.q_a.is_some() || overrides.q_b.is_some() {
+            r.at = "given";
+        }
+        Ok(r)
     }
 
     /// The report at configuration `q` with joint stiffness `k_joint`.
@@ -136,6 +154,7 @@ impl InspectReport {
                 cause,
             }
         })?;
+        let k_des = scenario.k_desired()?;
         let (qa, qb) = dual_arm::split(q);
         let arm = |q: &cdsim_controller::ArmVector, s: &cdsim_controller::ChainState| ArmReport {
             q: q.iter().copied().collect(),
@@ -160,6 +179,10 @@ impl InspectReport {
             j_rel_condition_number: condition_number(&state),
             k_joint: k_joint.iter().copied().collect(),
             k_c: rows(&k_c),
+            k_des: rows(&k_des),
+            e_k: stiffness::stiffness_error(&k_c, &k_des),
+            e_k_paper: crate::scenario::paper::paper_e_k(&scenario.spec().name),
+            at: "start",
             ellipses: ellipses(&k_c),
             physics_run_cost: RunCost::of(scenario, PlantKind::Physics),
         })
@@ -206,7 +229,16 @@ fn fmt_vec(v: &[f64]) -> String {
 
 impl fmt::Display for InspectReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "scenario {}", self.scenario)?;
+        writeln!(
+            f,
+            "scenario {} (at {})",
+            self.scenario,
+            if self.at == "start" {
+                "the run's start, after the task's misalignment"
+            } else {
+                "the given joint angles"
+            }
+        )?;
         for (name, arm) in [
             ("arm A (object)", &self.arm_a),
             ("arm B (tool)", &self.arm_b),
@@ -232,6 +264,20 @@ impl fmt::Display for InspectReport {
         )?;
         writeln!(f, "K_c (Eq. 3, Σ_obj; N/m, N/rad, N·m/rad):")?;
         write!(f, "{}", Rows(&self.k_c, 0))?;
+        writeln!(f, "K_des (Σ_obj):")?;
+        write!(f, "{}", Rows(&self.k_des, 0))?;
+        writeln!(
+            f,
+            "e_K = ‖K_c − K_des‖_F / ‖K_des‖_F = {:.2} %{}",
+            100.0 * self.e_k,
+            match self.e_k_paper {
+                Some(p) => format!(
+                    " (the paper's final e_K for this experiment: {:.0} %)",
+                    100.0 * p
+                ),
+                None => String::new(),
+            }
+        )?;
         writeln!(f, "projected translational ellipses:")?;
         for (plane, e) in &self.ellipses {
             writeln!(

@@ -522,9 +522,8 @@ fn heat_map<DB: DrawingBackend>(
     root.present().map_err(e)
 }
 
-/// The paper's reported e_K (Section IV): hole_y 27 %, hole_x 30 %; its posture change is shown
-/// only in photographs (Fig. 4 and 7), so the plot draws these as levels, not points.
-pub const PAPER_E_K: [(&str, f64); 2] = [("hole_y", 0.27), ("hole_x", 0.30)];
+/// The paper's reported e_K, drawn as levels, not points (its posture change is not a number).
+pub use crate::scenario::paper::PAPER_E_K;
 
 /// One point of a naturalness front: (largest joint change of either arm, deg; final e_K).
 pub fn front_points(records: &[CaseRecord], variant: &str) -> Vec<(f64, f64)> {
