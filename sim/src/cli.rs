@@ -170,6 +170,15 @@ enum Command {
         #[arg(long)]
         use_stored: bool,
     },
+    /// One physics run as figures (the paper's Fig. 6 and 5/8/9, forces, depth with its events)
+    /// and an index.html with the summary and the paper's values, for review and CI artifacts.
+    Report {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output folder (index.html, summary.json, *.png, *.svg).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Print the kinematic and stiffness state of the cell (poses, J_rel, K_c, ellipses).
     Inspect {
         /// Scenario file (TOML).
@@ -484,6 +493,17 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             for p in files {
                 emit(&format!("{}\n", p.display()))?;
             }
+        }
+        Command::Report { scenario, out } => {
+            let s = Scenario::load(&scenario)?;
+            let t0 = std::time::Instant::now();
+            let r = crate::studies::report::report(&s, &out)?;
+            emit(&format!(
+                "{} ({} figures, {:.1} s)\n",
+                r.index.display(),
+                r.figures.len(),
+                t0.elapsed().as_secs_f64()
+            ))?;
         }
         Command::Inspect {
             scenario,

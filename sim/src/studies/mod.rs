@@ -9,4 +9,5 @@ pub mod inspect;
 pub mod optimise;
 pub mod plot;
 pub mod probe;
+pub mod report;
 pub mod sweep;

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::studies::sweep::ParamValue;
 use crate::studies::sweep::table::{self, CaseRecord, Cell, Table};
 
-const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+pub(crate) const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 const PALETTE: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
@@ -358,7 +358,7 @@ fn curve<DB: DrawingBackend>(
 }
 
 /// The same picture as PNG and SVG.
-fn both(
+pub(crate) fn both(
     stem: &Path,
     size: (u32, u32),
     png: impl Fn(DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
