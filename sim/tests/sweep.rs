@@ -601,6 +601,15 @@ fn a_log_or_folder_that_is_not_this_sweep_s_is_refused_naming_file_and_line() {
     // A finished shard of two cases, then its log duplicated and renumbered.
     let shard = dir.path().join("shard");
     sweep::run(&s, &opts(&shard, 1, Shard { index: 0, count: 4 })).unwrap();
+    // A shard's figures say that they are a shard's.
+    let note = cdsim::studies::plot::plot_dir(&shard)
+        .unwrap()
+        .note
+        .unwrap_or_default();
+    assert!(
+        note.contains("shard 0/4") && note.contains("merge"),
+        "{note}"
+    );
     let log = shard.join("summaries.jsonl");
     let text = std::fs::read_to_string(&log).unwrap();
     let first = text.lines().next().unwrap().to_owned();
@@ -645,7 +654,8 @@ fn a_log_or_folder_that_is_not_this_sweep_s_is_refused_naming_file_and_line() {
     assert_eq!(std::fs::read(&log).unwrap(), before);
 }
 
-/// A two-case sweep file beside `dir`, its base the shipped hole_z, in absolute terms.
+/// A two-case sweep file in `dir` (its base the shipped hole_z, in absolute terms), and beside
+/// it `front.toml`, the same over two posture weights: a naturalness front's sweep.
 fn two_case_sweep(dir: &Path) -> PathBuf {
     let text = smoke_text()
         .replace(
@@ -659,7 +669,12 @@ fn two_case_sweep(dir: &Path) -> PathBuf {
             "",
         );
     let file = dir.join("two.toml");
-    std::fs::write(&file, text).unwrap();
+    std::fs::write(&file, &text).unwrap();
+    let front = text.replace(
+        "[grid]\n",
+        "[grid]\n\"controller.posture_weight\" = [0.0, 1.0]\n",
+    );
+    std::fs::write(dir.join("front.toml"), front).unwrap();
     file
 }
 
@@ -670,17 +685,19 @@ fn plots_read_the_stored_sweep_from_any_folder_and_say_what_they_cannot_draw() {
     let other = tmp.path().join("other");
     std::fs::create_dir_all(&work).unwrap();
     std::fs::create_dir_all(&other).unwrap();
-    let file = two_case_sweep(&work);
-    let run = Command::new(env!("CARGO_BIN_EXE_cdsim"))
-        .current_dir(&work)
-        .args(["sweep", "two.toml", "--out", "out"])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    two_case_sweep(&work);
+    for (sweep, out) in [("two.toml", "out"), ("front.toml", "front")] {
+        let run = Command::new(env!("CARGO_BIN_EXE_cdsim"))
+            .current_dir(&work)
+            .args(["sweep", sweep, "--out", out])
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
     let plot = |args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_cdsim"))
             .current_dir(&other)
@@ -701,8 +718,13 @@ fn plots_read_the_stored_sweep_from_any_folder_and_say_what_they_cannot_draw() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // --front of a sweep that does not vary the posture weight is refused.
+    fails_with(
+        &plot(&["../work/out", "--front", "front"]),
+        &["not a naturalness-front sweep", "controller.posture_weight"],
+    );
     // The front from another folder: the stored paths are absolute, the base from its text.
-    let out = plot(&["../work/out", "--front", "front"]);
+    let out = plot(&["../work/front", "--front", "front"]);
     assert!(
         out.status.success(),
         "{}",
@@ -710,16 +732,17 @@ fn plots_read_the_stored_sweep_from_any_folder_and_say_what_they_cannot_draw() {
     );
     assert!(other.join("front.png").exists());
     // The sweep file edited since: refused, unless the stored text is asked for.
+    let file = work.join("front.toml");
     std::fs::write(
         &file,
         std::fs::read_to_string(&file).unwrap() + "# edited\n",
     )
     .unwrap();
     fails_with(
-        &plot(&["../work/out", "--front", "front"]),
-        &["two.toml", "changed since the sweep", "--use-stored"],
+        &plot(&["../work/front", "--front", "front"]),
+        &["front.toml", "changed since the sweep", "--use-stored"],
     );
-    let out = plot(&["../work/out", "--front", "front", "--use-stored"]);
+    let out = plot(&["../work/front", "--front", "front", "--use-stored"]);
     assert!(
         out.status.success(),
         "{}",
@@ -757,4 +780,29 @@ fn an_output_folder_deleted_mid_sweep_stops_the_sweep_with_a_clear_error() {
         "{stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn figure_labels_carry_units_and_success_rates_their_wilson_intervals() {
+    use cdsim::studies::plot::{axis_label, wilson};
+    // The 95 % Wilson interval of 8 in 10, by hand: centre (0.8 + z²/20)/(1 + z²/10) = 0.7168,
+    // half-width z·√(0.016 + z²/400)/(1 + z²/10) = 0.2266.
+    let (lo, hi) = wilson(8, 10);
+    assert!(
+        (lo - 0.4902).abs() < 1e-4 && (hi - 0.9433).abs() < 1e-4,
+        "{lo} {hi}"
+    );
+    assert_eq!(wilson(0, 5).0, 0.0);
+    assert_eq!(wilson(5, 5).1, 1.0);
+    assert_eq!(
+        axis_label("hole.clearance"),
+        ("hole clearance (diametral) (mm)".to_owned(), 1000.0)
+    );
+    let (l, k) = axis_label("task.hole_orientation_error[1]");
+    assert!(
+        l.contains("[1]") && l.ends_with("(°)") && (k - 57.2958).abs() < 1e-3,
+        "{l}"
+    );
+    assert_eq!(axis_label("physics.friction").1, 1.0);
+    assert_eq!(axis_label("some.unknown").0, "some.unknown");
 }

@@ -18,14 +18,62 @@ use crate::studies::sweep::ParamValue;
 use crate::studies::sweep::table::{self, CaseRecord, Cell, Table};
 
 pub(crate) const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(23, 190, 207),
+/// Okabe–Ito: distinguishable with every common colour-vision deficiency.
+pub(crate) const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
 ];
+
+/// A swept field's axis label and the factor from SI to the unit it names (`hole.clearance` →
+/// "hole clearance (mm)", 1000); a field it does not know is labelled by its path, in SI.
+pub fn axis_label(field: &str) -> (String, f64) {
+    let (base, index) = match field.split_once('[') {
+        Some((b, i)) => (b, i.trim_end_matches(']').parse::<usize>().ok()),
+        None => (field, None),
+    };
+    let axis = |i: Option<usize>| i.map_or(String::new(), |i| format!(" [{i}]"));
+    let mm = |name: &str| (format!("{name}{} (mm)", axis(index)), 1e3);
+    let deg = |name: &str| {
+        (
+            format!("{name}{} (°)", axis(index)),
+            180.0 / std::f64::consts::PI,
+        )
+    };
+    let plain = |name: &str| (format!("{name}{}", axis(index)), 1.0);
+    match base {
+        "hole.clearance" => mm("hole clearance (diametral)"),
+        "hole.depth" => mm("hole depth"),
+        "hole.chamfer" => mm("hole chamfer"),
+        "peg.diameter" => mm("peg diameter"),
+        "task.depth" => mm("insertion depth"),
+        "task.hole_position_error" => mm("hole position error"),
+        "task.misalignment_offset" => mm("start offset"),
+        "task.hole_orientation_error" => deg("hole tilt error"),
+        "task.misalignment_tilt" => deg("start tilt"),
+        "physics.friction" => plain("friction coefficient μ"),
+        "controller.posture_weight" => plain("posture weight w"),
+        "controller.k_ps" => plain("null-space gain k_ps"),
+        "task.duration" => (format!("task duration{} (s)", axis(index)), 1.0),
+        _ => (field.to_owned(), 1.0),
+    }
+}
+
+/// The 95 % Wilson score interval of `k` successes in `n` trials.
+pub fn wilson(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n, z) = (k as f64, n as f64, 1.959_963_984_540_054);
+    let p = k / n;
+    let d = 1.0 + z * z / n;
+    let c = (p + z * z / (2.0 * n)) / d;
+    let h = z * ((p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt()) / d;
+    ((c - h).max(0.0), (c + h).min(1.0))
+}
 const BINS: usize = 8;
 
 fn fail(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -191,6 +239,11 @@ pub fn plot_dir(dir: &Path) -> Result<Plots> {
         ));
     }
     let manifest = crate::studies::sweep::read_manifest(&manifest_path)?;
+    // A shard's figures show its cases only: say so on them.
+    let shard_note = match manifest.shard {
+        Some(sh) if sh.count > 1 => format!(" — shard {}/{} only", sh.index, sh.count),
+        _ => String::new(),
+    };
     let log = table::read_log(&log_path)?;
     table::check_records(
         &log_path,
@@ -224,8 +277,8 @@ pub fn plot_dir(dir: &Path) -> Result<Plots> {
             written.extend(both(
                 &stem,
                 (900, 560),
-                |root| line_plot(root, &c, param, label, what, y_max),
-                |root| line_plot(root, &c, param, label, what, y_max),
+                |root| line_plot(root, &c, param, label, what, y_max, &shard_note),
+                |root| line_plot(root, &c, param, label, what, y_max, &shard_note),
             )?);
         }
     }
@@ -249,22 +302,30 @@ pub fn plot_dir(dir: &Path) -> Result<Plots> {
                 file_stem(p1),
                 file_stem(p2)
             ));
+            let title = format!("{g}{shard_note}");
             written.extend(both(
                 &stem,
-                (760, 640),
-                |root| heat_map(root, &cells, p1, p2, g),
-                |root| heat_map(root, &cells, p1, p2, g),
+                (850, 640),
+                |root| heat_map(root, &cells, p1, p2, &title),
+                |root| heat_map(root, &cells, p1, p2, &title),
             )?);
         }
     }
     written.push(log_rrd(&out.join("sweep.rrd"), &t, &d)?);
-    let note = d.params.is_empty().then(|| {
-        format!(
+    let mut notes = Vec::new();
+    if d.params.is_empty() {
+        notes.push(format!(
             "no numeric parameter takes two values in these {} case(s): no curve to draw, only \
              the recording",
             records.len()
-        )
-    });
+        ));
+    }
+    if !shard_note.is_empty() {
+        notes.push(format!(
+            "the figures show{shard_note}'s cases: merge the shards (`cdsim sweep merge`) for the whole sweep"
+        ));
+    }
+    let note = (!notes.is_empty()).then(|| notes.join("; "));
     Ok(Plots {
         files: written,
         note,
@@ -373,6 +434,7 @@ pub(crate) fn both(
     Ok(vec![p, s])
 }
 
+#[allow(clippy::too_many_arguments)]
 fn line_plot<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     curves: &Curves,
@@ -380,6 +442,7 @@ fn line_plot<DB: DrawingBackend>(
     y_label: &str,
     what: &str,
     y_max: Option<f64>,
+    note: &str,
 ) -> DrawResult {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
@@ -391,10 +454,11 @@ fn line_plot<DB: DrawingBackend>(
         }
     };
     let all: Vec<&Point> = curves.values().flatten().collect();
+    let (x_label, scale) = axis_label(param);
     let (x0, x1) = all
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.x), b.max(p.x))
+            (a.min(scale * p.x), b.max(scale * p.x))
         });
     let pad = ((x1 - x0) * 0.05).max(1e-12);
     let top = y_max.unwrap_or_else(|| {
@@ -406,7 +470,13 @@ fn line_plot<DB: DrawingBackend>(
             + 1e-9
     });
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{y_label} vs {param}"), ("sans-serif", 22))
+        .caption(
+            format!(
+                "{y_label} vs {}{note}",
+                x_label.split(" (").next().unwrap_or(&x_label)
+            ),
+            ("sans-serif", 22),
+        )
         .margin(14)
         .x_label_area_size(44)
         .y_label_area_size(60)
@@ -414,24 +484,42 @@ fn line_plot<DB: DrawingBackend>(
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_desc(param)
+        .x_desc(&x_label)
         .y_desc(y_label)
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(e)?;
+    let groups = curves.len().max(1) as f64;
     for (k, (group, points)) in curves.iter().enumerate() {
         let color = PALETTE[k % PALETTE.len()];
+        // Curves that coincide stay visible: each group a little to the side of the others.
+        let shift = (x1 - x0).max(1e-12) * 0.006 * (k as f64 - (groups - 1.0) / 2.0);
         let pts: Vec<(f64, f64)> = points
             .iter()
             .filter(|p| y(p).is_finite())
-            .map(|p| (p.x, y(p)))
+            .map(|p| (scale * p.x + shift, y(p)))
             .collect();
+        if what == "success" {
+            chart
+                .draw_series(points.iter().map(|p| {
+                    let ok = (p.success_rate * p.n as f64).round() as usize;
+                    let (lo, hi) = wilson(ok, p.n);
+                    let x = scale * p.x + shift;
+                    PathElement::new(vec![(x, lo), (x, hi)], color.stroke_width(1))
+                }))
+                .map_err(e)?;
+        }
         let n: Vec<usize> = points.iter().map(|p| p.n).collect();
+        let interval = if what == "success" {
+            ", 95 % Wilson intervals"
+        } else {
+            ""
+        };
         let label = if n.iter().all(|&v| v == n[0]) {
-            format!("{group} ({} runs per point)", n[0])
+            format!("{group} ({} runs per point{interval})", n[0])
         } else {
             format!(
-                "{group} ({}–{} runs per point)",
+                "{group} ({}–{} runs per point{interval})",
                 n.iter().min().unwrap_or(&0),
                 n.iter().max().unwrap_or(&0)
             )
@@ -449,6 +537,23 @@ fn line_plot<DB: DrawingBackend>(
     root.present().map_err(e)
 }
 
+/// A colour-blind-safe sequential scale (light yellow at 0 to dark blue at 1, viridis-like).
+fn sequential(r: f64) -> RGBColor {
+    let stops = [
+        (253.0, 231.0, 37.0),
+        (94.0, 201.0, 98.0),
+        (33.0, 145.0, 140.0),
+        (59.0, 82.0, 139.0),
+        (68.0, 1.0, 84.0),
+    ];
+    let x = r.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
+    let i = (x.floor() as usize).min(stops.len() - 2);
+    let f = x - i as f64;
+    let (a, b) = (stops[i], stops[i + 1]);
+    let mix = |u: f64, v: f64| (u + (v - u) * f).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
 fn heat_map<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     cells: &[(f64, f64, usize, usize)],
@@ -458,6 +563,35 @@ fn heat_map<DB: DrawingBackend>(
 ) -> DrawResult {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
+    // The colour bar on the right: success rate 0 → 100 %.
+    let (root, bar) = root.split_horizontally(root.dim_in_pixel().0.saturating_sub(120));
+    {
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(50)
+            .margin_bottom(58)
+            .margin_right(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..1.0, 0.0..100.0)
+            .map_err(e)?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc("success %")
+            .y_labels(6)
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(e)?;
+        cb.draw_series((0..100).map(|k| {
+            let r = f64::from(k) / 100.0;
+            Rectangle::new(
+                [(0.0, 100.0 * r), (1.0, 100.0 * r + 1.0)],
+                sequential(r).filled(),
+            )
+        }))
+        .map_err(e)?;
+    }
+    let (l1, s1) = axis_label(p1);
+    let (l2, s2) = axis_label(p2);
     let mut xs: Vec<f64> = cells.iter().map(|c| c.0).collect();
     let mut ys: Vec<f64> = cells.iter().map(|c| c.1).collect();
     for v in [&mut xs, &mut ys] {
@@ -465,6 +599,8 @@ fn heat_map<DB: DrawingBackend>(
         v.dedup();
     }
     let (nx, ny) = (xs.len(), ys.len());
+    let xs_shown: Vec<f64> = xs.iter().map(|x| x * s1).collect();
+    let ys_shown: Vec<f64> = ys.iter().map(|y| y * s2).collect();
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("success rate, {group}"), ("sans-serif", 22))
         .margin(14)
@@ -476,20 +612,20 @@ fn heat_map<DB: DrawingBackend>(
         )
         .map_err(e)?;
     let label = |v: &[f64], s: &SegmentValue<usize>| match s {
-        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => {
-            v.get(*i).map_or(String::new(), |x| format!("{x}"))
-        }
+        SegmentValue::CenterOf(i) | SegmentValue::Exact(i) => v
+            .get(*i)
+            .map_or(String::new(), |x| format!("{}", (x * 1e6).round() / 1e6)),
         SegmentValue::Last => String::new(),
     };
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc(p1)
-        .y_desc(p2)
+        .x_desc(&l1)
+        .y_desc(&l2)
         .x_labels(nx)
         .y_labels(ny)
-        .x_label_formatter(&|s| label(&xs, s))
-        .y_label_formatter(&|s| label(&ys, s))
+        .x_label_formatter(&|s| label(&xs_shown, s))
+        .y_label_formatter(&|s| label(&ys_shown, s))
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(e)?;
@@ -498,8 +634,7 @@ fn heat_map<DB: DrawingBackend>(
         .draw_series(cells.iter().map(|&(x, y, n, ok)| {
             let r = ok as f64 / n as f64;
             let (i, j) = (index(&xs, x), index(&ys, y));
-            // Red (0) to green (1).
-            let c = RGBColor((215.0 * (1.0 - r)) as u8 + 30, (180.0 * r) as u8 + 40, 60);
+            let c = sequential(r);
             Rectangle::new(
                 [
                     (SegmentValue::Exact(i), SegmentValue::Exact(j)),
@@ -512,10 +647,13 @@ fn heat_map<DB: DrawingBackend>(
     chart
         .draw_series(cells.iter().map(|&(x, y, n, ok)| {
             let (i, j) = (index(&xs, x), index(&ys, y));
+            let r = ok as f64 / n as f64;
             Text::new(
-                format!("{:.0} % of {n}", 100.0 * ok as f64 / n as f64),
+                format!("{:.0} % of {n}", 100.0 * r),
                 (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
-                ("sans-serif", 15).into_font().color(&WHITE),
+                ("sans-serif", 15)
+                    .into_font()
+                    .color(if r < 0.5 { &BLACK } else { &WHITE }),
             )
         }))
         .map_err(e)?;
@@ -566,6 +704,24 @@ pub fn front(dirs: &[PathBuf], stem: &Path, use_stored: bool) -> Result<Vec<Path
         // from the base scenario's text as the sweep ran it, wherever the folder is now.
         let manifest_path = d.join("sweep.json");
         let manifest = crate::studies::sweep::read_manifest(&manifest_path)?;
+        let names = manifest.expansion(&manifest_path)?.param_names();
+        if !names.iter().any(|n| n == "controller.posture_weight")
+            || front_points(&records, "cds_cms").is_empty()
+        {
+            return Err(Error::Request {
+                path: d.clone(),
+                message: format!(
+                    "not a naturalness-front sweep: --front needs a grid over \
+                     controller.posture_weight and a cds_cms variant (as \
+                     assets/sweeps/posture_front_*.toml); this one varies {}",
+                    if names.is_empty() {
+                        "nothing".to_owned()
+                    } else {
+                        names.join(", ")
+                    }
+                ),
+            });
+        }
         if let Some(f) = manifest.changed_files().first().filter(|_| !use_stored) {
             return Err(Error::Request {
                 path: f.clone(),

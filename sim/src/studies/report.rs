@@ -29,7 +29,7 @@ use crate::run::runner::{PlantKind, RunJob};
 use crate::run::summary::Summary;
 use crate::scenario::loaded::Scenario;
 use crate::studies::inspect::{InspectReport, Overrides};
-use crate::studies::plot::{FONT, both};
+use crate::studies::plot::{FONT, PALETTE, both};
 
 /// Every tick's forces and depth.
 struct Series {
@@ -154,16 +154,6 @@ type Drawn = std::result::Result<(), String>;
 
 /// A labelled line of a panel: label, points, colour.
 type Line = (String, Vec<(f64, f64)>, RGBColor);
-
-/// Okabe–Ito: distinguishable with every common colour-vision deficiency.
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(0, 114, 178),
-    RGBColor(213, 94, 0),
-    RGBColor(0, 158, 115),
-    RGBColor(204, 121, 167),
-    RGBColor(230, 159, 0),
-    RGBColor(86, 180, 233),
-];
 
 /// One panel: `lines` as (label, points, colour), markers (x, y, label), vertical lines (x, label),
 /// horizontal levels (y, label).
