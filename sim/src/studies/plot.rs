@@ -91,6 +91,8 @@ pub struct Point {
     pub success_rate: f64,
     /// Mean of `peak_lateral_force_n` over the runs that have it.
     pub lateral_n: f64,
+    /// Half-width of its 95 % interval, 1.96 standard errors (NaN with fewer than two runs).
+    pub lateral_ci_n: f64,
 }
 
 /// The curves of one parameter: per group, points in increasing x.
@@ -163,23 +165,34 @@ fn data(t: &Table) -> Data {
     }
 }
 
-/// The x of each row for a parameter: its value, or its bin's centre when it takes more than
-/// 12 distinct values (a random draw).
-fn positions(values: &[f64]) -> Vec<f64> {
+/// Whether a parameter's values are a random draw to be binned (more than 12 distinct values).
+pub fn binned(values: &[f64]) -> bool {
     let mut d = values.to_vec();
     d.sort_by(f64::total_cmp);
     d.dedup();
-    if d.len() <= 12 {
+    d.len() > 12
+}
+
+/// The x of each row for a parameter: its value, or, for a drawn one ([`binned`]), the mean of
+/// its quantile bin ([`BINS`] bins of equal counts, so that every point has about as many runs).
+fn positions(values: &[f64]) -> Vec<f64> {
+    if !binned(values) {
         return values.to_vec();
     }
-    let (lo, hi) = (d[0], d[d.len() - 1]);
-    let w = (hi - lo) / BINS as f64;
-    values
-        .iter()
-        .map(|v| {
-            let b = (((v - lo) / w) as usize).min(BINS - 1);
-            lo + (b as f64 + 0.5) * w
-        })
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let n = values.len();
+    let mut bin = vec![0; n];
+    for (rank, &i) in order.iter().enumerate() {
+        bin[i] = (rank * BINS / n).min(BINS - 1);
+    }
+    let mut sums = [(0.0, 0usize); BINS];
+    for (i, &b) in bin.iter().enumerate() {
+        sums[b].0 += values[i];
+        sums[b].1 += 1;
+    }
+    bin.iter()
+        .map(|&b| sums[b].0 / sums[b].1.max(1) as f64)
         .collect()
 }
 
@@ -192,26 +205,40 @@ pub fn curves(t: &Table, param: &str) -> Curves {
     };
     let xs = positions(values);
     for g in &d.groups {
-        let mut at: BTreeMap<u64, (f64, usize, usize, f64, usize)> = BTreeMap::new();
+        let mut at: BTreeMap<u64, (f64, usize, usize, Vec<f64>)> = BTreeMap::new();
         for ((rg, ok, lat), &x) in d.rows.iter().zip(&xs) {
             if rg != g {
                 continue;
             }
-            let e = at.entry(x.to_bits()).or_insert((x, 0, 0, 0.0, 0));
+            let e = at.entry(x.to_bits()).or_insert((x, 0, 0, Vec::new()));
             e.1 += 1;
             e.2 += *ok as usize;
             if let Some(l) = lat {
-                e.3 += l;
-                e.4 += 1;
+                e.3.push(*l);
             }
         }
         let mut points: Vec<Point> = at
             .values()
-            .map(|&(x, n, ok, lat, nl)| Point {
-                x,
-                n,
-                success_rate: ok as f64 / n as f64,
-                lateral_n: if nl > 0 { lat / nl as f64 } else { f64::NAN },
+            .map(|(x, n, ok, lat)| {
+                let m = lat.len() as f64;
+                let mean = if lat.is_empty() {
+                    f64::NAN
+                } else {
+                    lat.iter().sum::<f64>() / m
+                };
+                let ci = if lat.len() > 1 {
+                    let var = lat.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (m - 1.0);
+                    1.96 * (var / m).sqrt()
+                } else {
+                    f64::NAN
+                };
+                Point {
+                    x: *x,
+                    n: *n,
+                    success_rate: *ok as f64 / *n as f64,
+                    lateral_n: mean,
+                    lateral_ci_n: ci,
+                }
             })
             .collect();
         points.sort_by(|a, b| a.x.total_cmp(&b.x));
@@ -267,8 +294,13 @@ pub fn plot_dir(dir: &Path) -> Result<Plots> {
         cause,
     })?;
     let mut written = Vec::new();
-    for (param, _) in &d.params {
+    for (param, values) in &d.params {
         let c = curves(&t, param);
+        let note = if binned(values) {
+            format!(" ({BINS} quantile bins){shard_note}")
+        } else {
+            shard_note.clone()
+        };
         for (what, label, y_max) in [
             ("success", "success rate", Some(1.0)),
             ("lateral", "mean peak lateral force (N)", None),
@@ -277,8 +309,8 @@ pub fn plot_dir(dir: &Path) -> Result<Plots> {
             written.extend(both(
                 &stem,
                 (900, 560),
-                |root| line_plot(root, &c, param, label, what, y_max, &shard_note),
-                |root| line_plot(root, &c, param, label, what, y_max, &shard_note),
+                |root| line_plot(root, &c, param, label, what, y_max, &note),
+                |root| line_plot(root, &c, param, label, what, y_max, &note),
             )?);
         }
     }
@@ -499,21 +531,31 @@ fn line_plot<DB: DrawingBackend>(
             .filter(|p| y(p).is_finite())
             .map(|p| (scale * p.x + shift, y(p)))
             .collect();
-        if what == "success" {
-            chart
-                .draw_series(points.iter().map(|p| {
+        chart
+            .draw_series(points.iter().filter_map(|p| {
+                let (lo, hi) = if what == "success" {
                     let ok = (p.success_rate * p.n as f64).round() as usize;
-                    let (lo, hi) = wilson(ok, p.n);
-                    let x = scale * p.x + shift;
-                    PathElement::new(vec![(x, lo), (x, hi)], color.stroke_width(1))
-                }))
-                .map_err(e)?;
-        }
+                    wilson(ok, p.n)
+                } else if p.lateral_ci_n.is_finite() {
+                    (
+                        (p.lateral_n - p.lateral_ci_n).max(0.0),
+                        p.lateral_n + p.lateral_ci_n,
+                    )
+                } else {
+                    return None;
+                };
+                let x = scale * p.x + shift;
+                Some(PathElement::new(
+                    vec![(x, lo), (x, hi)],
+                    color.stroke_width(1),
+                ))
+            }))
+            .map_err(e)?;
         let n: Vec<usize> = points.iter().map(|p| p.n).collect();
         let interval = if what == "success" {
             ", 95 % Wilson intervals"
         } else {
-            ""
+            ", means ± 1.96 SE"
         };
         let label = if n.iter().all(|&v| v == n[0]) {
             format!("{group} ({} runs per point{interval})", n[0])
