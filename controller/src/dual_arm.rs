@@ -123,6 +123,15 @@ impl DualArmCell {
         )
     }
 
+    /// Each joint's effort limit from the URDF (N·m), arm A then arm B: the bound of a
+    /// command's feed-forward torque.
+    pub fn effort_limits(&self) -> CellVector {
+        join(
+            &ArmVector::from(self.arm_a.effort_limits()),
+            &ArmVector::from(self.arm_b.effort_limits()),
+        )
+    }
+
     /// Forward kinematics of both arms, the relative pose and J_R. Allocation-free.
     pub fn state(&self, q: &CellVector) -> DualArmState {
         let (qa, qb) = split(q);

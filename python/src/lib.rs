@@ -274,59 +274,18 @@ impl Here<'_, '_> {
     }
 }
 
-/// The controller of a [`Sim`]: the command Python gave for this tick.
-#[derive(Default)]
-struct Given {
-    next: Option<(JointCommand, Option<Diagnostics>)>,
-    diagnostics: Option<Diagnostics>,
-}
-
-/// The [`Given`] shared between the run and the [`Sim`] that feeds it.
+/// The next command Python gave (and the diagnostics it came with), shared between a [`Sim`]
+/// and its run's controller.
 #[derive(Clone, Default)]
-struct Slot(Arc<Mutex<Given>>);
+struct Slot(Arc<Mutex<Option<Given>>>);
 
-impl Controller for Slot {
-    fn name(&self) -> &str {
-        "python"
-    }
+/// A command and the diagnostics it came with.
+type Given = (JointCommand, Option<Diagnostics>);
 
-    fn tick(&mut self, m: &Measurement) -> cdsim_controller::Result<JointCommand> {
-        let mut g = self
-            .0
-            .lock()
-            .map_err(|_| cdsim_controller::Error::Invalid {
-                field: "controller".into(),
-                message: "the command slot was poisoned".into(),
-            })?;
-        let (c, d) = g
-            .next
-            .take()
-            .ok_or_else(|| cdsim_controller::Error::Invalid {
-                field: "controller".into(),
-                message: format!("no command was given for t = {:.4} s", m.t),
-            })?;
-        g.diagnostics = d;
-        Ok(c)
-    }
-
-    fn diagnostics(&self) -> Option<&CdsDiagnostics> {
-        None
-    }
-
-    fn k_cms(&self) -> Option<[f64; 2]> {
-        self.0
-            .lock()
-            .ok()
-            .and_then(|g| g.diagnostics.as_ref().map(|d| d.k_cms))
-    }
-}
-
-/// [`Slot`] with the diagnostics Python handed over (the loop asks for a reference, which a
-/// mutex cannot lend: the diagnostics are copied here before each tick).
+/// The controller of a [`Sim`]: each tick takes the command from the [`Slot`].
 struct SlotController {
     slot: Slot,
-    diagnostics: Option<CdsDiagnostics>,
-    k_cms: Option<[f64; 2]>,
+    diagnostics: Option<Diagnostics>,
 }
 
 impl Controller for SlotController {
@@ -335,19 +294,21 @@ impl Controller for SlotController {
     }
 
     fn tick(&mut self, m: &Measurement) -> cdsim_controller::Result<JointCommand> {
-        let c = self.slot.tick(m)?;
-        let d = self.slot.0.lock().ok().and_then(|g| g.diagnostics.clone());
-        self.diagnostics = d.as_ref().map(|d| d.inner);
-        self.k_cms = d.map(|d| d.k_cms);
+        let next = self.slot.0.lock().ok().and_then(|mut g| g.take());
+        let (c, d) = next.ok_or_else(|| cdsim_controller::Error::Invalid {
+            field: "controller".into(),
+            message: format!("no command was given for t = {:.4} s", m.t),
+        })?;
+        self.diagnostics = d;
         Ok(c)
     }
 
     fn diagnostics(&self) -> Option<&CdsDiagnostics> {
-        self.diagnostics.as_ref()
+        self.diagnostics.as_ref().map(|d| &d.inner)
     }
 
     fn k_cms(&self) -> Option<[f64; 2]> {
-        self.k_cms
+        self.diagnostics.as_ref().map(|d| d.k_cms)
     }
 }
 
@@ -405,9 +366,7 @@ fn summary_json(s: &Summary) -> PyResult<String> {
 }
 
 fn effort_limits(scenario: &Scenario) -> CellVector {
-    let cell = scenario.cell();
-    let (a, b) = (cell.arm_a.effort_limits(), cell.arm_b.effort_limits());
-    CellVector::from_fn(|j, _| if j < 7 { a[j] } else { b[j - 7] })
+    scenario.cell().effort_limits()
 }
 
 fn job(plant: PlantKind, record: Option<PathBuf>, summary: Option<PathBuf>) -> RunJob<'static> {
@@ -569,7 +528,6 @@ impl Sim {
         job.controller = Some(Box::new(SlotController {
             slot: self.slot.clone(),
             diagnostics: None,
-            k_cms: None,
         }));
         let running = job.start(&self.scenario).map_err(value_error)?;
         let obs = self.observer.at(running.state());
@@ -597,7 +555,7 @@ impl Sim {
             return Err(runtime_error("call reset() before step()"));
         };
         if let Ok(mut g) = self.slot.0.lock() {
-            g.next = Some((c, diagnostics));
+            *g = Some((c, diagnostics));
         }
         let here = Here(running);
         let going = py.detach(move || here.tick());

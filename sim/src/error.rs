@@ -106,6 +106,18 @@ impl Signal {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// The `map_err` of an I/O call on `path`: `Error::Io` saying `what` failed.
+    pub fn io<'a>(
+        path: &'a std::path::Path,
+        what: &'static str,
+    ) -> impl Fn(std::io::Error) -> Error + 'a {
+        move |cause| Error::Io {
+            path: path.to_owned(),
+            what,
+            cause,
+        }
+    }
+
     /// A JSON serialisation error, naming the file it was for.
     pub fn serialise(
         path: impl Into<PathBuf>,

@@ -17,7 +17,7 @@ use cdsim_controller::interface::{Controller, JointCommand};
 use cdsim_controller::stiffness::symvec::sym_vec;
 use cdsim_controller::stiffness::{cartesian_stiffness, stiffness_error};
 use cdsim_controller::task_priority::relative_pose_error;
-use cdsim_controller::{ARM_DOF, CellVector, DualArmCell, Matrix6};
+use cdsim_controller::{CellVector, DualArmCell, Matrix6};
 
 use crate::error::{Error, Result};
 use crate::metrics::control::ControlMetrics;
@@ -152,9 +152,7 @@ impl Run {
             })?;
         let steps = (scenario.spec().task.duration / config.dt()).round() as u64;
         let force_bound_n = force_bound(&cds, trajectory.travel);
-        let (a, b) = (cell.arm_a.effort_limits(), cell.arm_b.effort_limits());
-        let effort_limits =
-            CellVector::from_fn(|j, _| if j < ARM_DOF { a[j] } else { b[j - ARM_DOF] });
+        let effort_limits = cell.effort_limits();
         Ok(Self {
             scenario: scenario.clone(),
             k_joint0: cds.k_joint(),

@@ -26,10 +26,11 @@ use crate::run::controllers::Registry;
 use crate::run::cost::{DEFAULT_MAX_MINUTES, RunCost};
 use crate::run::interrupt::Interrupt;
 use crate::run::kinematic::KinematicPlant;
-use crate::run::observer::Observer;
+use crate::run::observer::{Observer, Tick, TickOutput};
 use crate::run::paper::PaperController;
 use crate::run::plant::Plant;
 pub use crate::run::plant::PlantKind;
+use crate::run::plant::Sample;
 use crate::run::progress::Progress;
 use crate::run::summary::Summary;
 use crate::scenario::loaded::Scenario;
@@ -300,10 +301,12 @@ impl<'a> RunJob<'a> {
             run,
             plant,
             controller,
-            recorder,
-            progress,
-            interrupt,
-            observers: self.observers,
+            watchers: Watchers {
+                interrupt,
+                progress,
+                recorder,
+                extra: self.observers,
+            },
             summary: self.summary,
             state,
         })
@@ -315,36 +318,47 @@ pub struct Running<'a> {
     run: Run,
     plant: Box<dyn Plant>,
     controller: Box<dyn Controller + 'a>,
-    recorder: Option<Recorder>,
-    progress: Option<Progress>,
-    interrupt: Option<Interrupt>,
-    observers: Vec<&'a mut dyn Observer>,
+    watchers: Watchers<'a>,
     summary: Option<PathBuf>,
     state: LoopState,
+}
+
+/// The job's observers in their order — the signal watch, the progress bar, the recorder, the
+/// caller's — as one observer, so a tick hands the loop a one-element slice (no allocation).
+struct Watchers<'a> {
+    interrupt: Option<Interrupt>,
+    progress: Option<Progress>,
+    recorder: Option<Recorder>,
+    extra: Vec<&'a mut dyn Observer>,
+}
+
+impl Observer for Watchers<'_> {
+    fn observe(&mut self, tick: &Tick<'_>, out: &TickOutput, sample: &Sample) -> Result<()> {
+        if let Some(i) = self.interrupt.as_mut() {
+            i.observe(tick, out, sample)?;
+        }
+        if let Some(p) = self.progress.as_mut() {
+            p.observe(tick, out, sample)?;
+        }
+        if let Some(r) = self.recorder.as_mut() {
+            r.observe(tick, out, sample)?;
+        }
+        for o in self.extra.iter_mut() {
+            o.observe(tick, out, sample)?;
+        }
+        Ok(())
+    }
 }
 
 impl<'a> Running<'a> {
     /// One tick (the signal watch, the progress bar, the recorder and the job's observers see
     /// it, in that order); false once the run has ended.
     pub fn tick(&mut self) -> bool {
-        let mut observers: Vec<&mut dyn Observer> = Vec::with_capacity(3 + self.observers.len());
-        if let Some(i) = self.interrupt.as_mut() {
-            observers.push(i);
-        }
-        if let Some(p) = self.progress.as_mut() {
-            observers.push(p);
-        }
-        if let Some(r) = self.recorder.as_mut() {
-            observers.push(r);
-        }
-        for o in self.observers.iter_mut() {
-            observers.push(&mut **o);
-        }
         self.run.tick(
             &mut self.state,
             self.plant.as_mut(),
             self.controller.as_mut(),
-            &mut observers,
+            &mut [&mut self.watchers],
         )
     }
 
@@ -373,10 +387,10 @@ impl<'a> Running<'a> {
     /// The summary (written where the job said), the recording closed.
     pub fn finish(self) -> Result<Summary> {
         let summary = self.run.finish(self.state, self.plant.as_ref());
-        if let Some(p) = &self.progress {
+        if let Some(p) = &self.watchers.progress {
             p.finish();
         }
-        let closed = self.recorder.map(|r| r.finish(&summary));
+        let closed = self.watchers.recorder.map(|r| r.finish(&summary));
         if let Some(p) = &self.summary {
             summary.write(p)?;
         }

@@ -669,7 +669,8 @@ fn check_all(
     Ok((checks, failed))
 }
 
-fn xml_escape(s: &str) -> String {
+/// `s` with the five characters XML and HTML reserve escaped.
+pub(crate) fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

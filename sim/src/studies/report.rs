@@ -74,17 +74,9 @@ pub struct Report {
     pub figures: Vec<PathBuf>,
 }
 
-fn io<'a>(path: &'a Path, what: &'static str) -> impl Fn(std::io::Error) -> Error + 'a {
-    move |cause| Error::Io {
-        path: path.to_owned(),
-        what,
-        cause,
-    }
-}
-
 /// Runs `scenario` in the physics and writes its report into `out`.
 pub fn report(scenario: &Scenario, out: &Path) -> Result<Report> {
-    std::fs::create_dir_all(out).map_err(io(out, "cannot create the report folder"))?;
+    std::fs::create_dir_all(out).map_err(Error::io(out, "cannot create the report folder"))?;
     let start = InspectReport::of(scenario, &Overrides::default())?;
     let dt = scenario.spec().controller.cds.dt();
     let mut series = Series {
@@ -133,7 +125,7 @@ pub fn report(scenario: &Scenario, out: &Path) -> Result<Report> {
     )?);
     let index = out.join("index.html");
     std::fs::write(&index, html(scenario, &summary, paper, &start))
-        .map_err(io(&index, "cannot write"))?;
+        .map_err(Error::io(&index, "cannot write"))?;
     Ok(Report {
         index,
         summary: summary_path,

@@ -168,11 +168,7 @@ pub struct SweepReport {
 }
 
 fn io<'a>(path: &'a Path, what: &'static str) -> impl Fn(std::io::Error) -> Error + 'a {
-    move |cause| Error::Io {
-        path: path.to_owned(),
-        what,
-        cause,
-    }
+    Error::io(path, what)
 }
 
 /// One writer per output folder: an advisory lock on `DIR/.lock`, held while the returned file
