@@ -55,22 +55,22 @@ def _obs(raw: bytes, done: bool) -> Obs:
     """The observation dict of a packed buffer: one copy, then views into it (so that a
     controller given this dict back reads it without packing it again)."""
     v = np.frombuffer(raw, dtype=np.float64).copy()
-    w = v[61:67]
+    x = v.tolist()  # the scalars as Python floats, in one call
     return {
-        "t": float(v[0]),
+        "t": x[0],
         "q": v[1:15],
         "qdot": v[15:29],
         "T_world_obj": v[29:45].reshape(4, 4),
         "T_world_tool": v[45:61].reshape(4, 4),
-        "wrench": None if w[0] != w[0] else w,  # NaN: no F/T sensor (the kinematic plant)
-        "depth": float(v[67]),
-        "lateral": float(v[68]),
-        "tilt": float(v[69]),
-        "force_axial": float(v[70]),
-        "force_lateral": float(v[71]),
-        "in_contact": bool(v[72]),
-        "inserted": bool(v[73]),
-        "jammed": bool(v[74]),
+        "wrench": None if x[61] != x[61] else v[61:67],  # NaN: no F/T sensor (kinematic plant)
+        "depth": x[67],
+        "lateral": x[68],
+        "tilt": x[69],
+        "force_axial": x[70],
+        "force_lateral": x[71],
+        "in_contact": x[72] != 0.0,
+        "inserted": x[73] != 0.0,
+        "jammed": x[74] != 0.0,
         "done": done,
     }
 
@@ -115,7 +115,7 @@ def _pack_command(command: Command) -> bytes:
     its packed form. Shapes are checked here, values (NaN, a negative stiffness, a torque past
     the effort limit, a damping ratio outside [0, 2]) on the Rust side, which names the key, the
     joint and the value; either raises ``ValueError``."""
-    if not isinstance(command, Mapping):
+    if type(command) is not dict and not isinstance(command, Mapping):
         raise ValueError(f"a command is a dict of arrays, got {type(command).__name__}")
     q = command.get("q_cmd")
     buf = getattr(q, "base", None)
@@ -261,8 +261,8 @@ class Sim:
     def step(self, command: Command) -> Obs:
         """One control tick of ``command``; the observation after it. Raises ``RuntimeError``
         once the run has ended, or when it stops early (then ``summary()`` says why)."""
-        diagnostics = command.get("diagnostics") if isinstance(command, Mapping) else None
-        raw, done = self._sim.step(_pack_command(command), diagnostics)
+        packed = _pack_command(command)  # a Mapping, or a ValueError
+        raw, done = self._sim.step(packed, command.get("diagnostics"))
         return _obs(raw, done)
 
     def summary(self) -> dict:
