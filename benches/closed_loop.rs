@@ -63,29 +63,38 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    // A world pressed into the hole's bottom: contacts active every step.
-    let s = cdsim_suite::load("hole_z");
-    let s = cdsim_suite::edit(
-        &s,
-        &[
+    // A world pressed into the hole's bottom: contacts active every step; and the same with
+    // every contact within the prediction distance sent to the solver (rapier's own rule, what
+    // `physics.active_contact_distance` prunes), paired in one run.
+    for (name, every_contact) in [
+        ("physics_tick_in_contact", false),
+        ("physics_tick_in_contact_every_contact", true),
+    ] {
+        let s = cdsim_suite::load("hole_z");
+        let mut edits = vec![
             ("task.depth", (s.spec().hole.depth + 0.003).into()),
             ("task.misalignment_offset", cdsim_suite::array(&[0.0; 2])),
             ("task.misalignment_tilt", cdsim_suite::array(&[0.0; 2])),
-        ],
-    );
-    let mut run = Run::new(&s, None).unwrap();
-    let mut p = plant(&run);
-    let mut controller = PaperController::new(&s, None).unwrap();
-    run.execute(&mut p, &mut controller, &mut []);
-    let q = *controller.cds().q_ref();
-    let k = controller.cds().k_joint();
-    let mut reading = ContactReading::default();
-    c.bench_function("physics_tick_in_contact", |b| {
-        b.iter(|| {
-            p.world.set_impedance(&q, &k);
-            p.world.advance(1e-3, &mut reading).unwrap()
-        })
-    });
+        ];
+        if every_contact {
+            let all = s.spec().physics.prediction_distance;
+            edits.push(("physics.active_contact_distance", all.into()));
+        }
+        let s = cdsim_suite::edit(&s, &edits);
+        let mut run = Run::new(&s, None).unwrap();
+        let mut p = plant(&run);
+        let mut controller = PaperController::new(&s, None).unwrap();
+        run.execute(&mut p, &mut controller, &mut []);
+        let q = *controller.cds().q_ref();
+        let k = controller.cds().k_joint();
+        let mut reading = ContactReading::default();
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                p.world.set_impedance(&q, &k);
+                p.world.advance(1e-3, &mut reading).unwrap()
+            })
+        });
+    }
 
     let mut g = c.benchmark_group("closed_loop_4s");
     g.sample_size(10);

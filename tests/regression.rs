@@ -148,7 +148,7 @@ fn baselines_that_compare_nothing_or_pass_anything_are_refused() {
         &std::fs::read_to_string(cdsim_suite::assets().join("baselines/hole_z.json")).unwrap(),
     )
     .unwrap();
-    let edits: [(&str, Edit); 4] = [
+    let edits: [(&str, Edit); 6] = [
         ("no modes", |v| v["modes"] = serde_json::json!({})),
         ("unknown mode", |v| {
             let m = v["modes"]["cds_cms"].clone();
@@ -158,8 +158,16 @@ fn baselines_that_compare_nothing_or_pass_anything_are_refused() {
             v["modes"]["cds_cms"]["metrics"] = serde_json::json!({})
         }),
         ("huge tolerance", |v| {
-            v["modes"]["cds_cms"]["metrics"]["peak_axial_force_n"]["abs"] = serde_json::json!(1e12)
+            v["modes"]["cds_cms"]["metrics"]["peak_axial_force_n"]["tolerance"] =
+                serde_json::json!(1e12)
         }),
+        ("a spread and tolerance made to pass anything", |v| {
+            let m = &mut v["modes"]["cds_cms"]["metrics"]["peak_axial_force_n"];
+            let floor = m["floor"].as_f64().unwrap();
+            m["spread"] = serde_json::json!(1e6);
+            m["tolerance"] = serde_json::json!(2e6 + floor);
+        }),
+        ("old format", |v| v["format"] = serde_json::json!(1)),
     ];
     for (what, edit) in edits {
         let mut v = shipped.clone();
@@ -173,4 +181,50 @@ fn baselines_that_compare_nothing_or_pass_anything_are_refused() {
     let p = dir.path().join("ok.json");
     std::fs::write(&p, serde_json::to_string(&shipped).unwrap()).unwrap();
     assert!(baseline::load(&p, "x.toml").is_ok());
+}
+
+/// Every pinned metric of every shipped baseline catches a 20 % change either way, through the
+/// check itself: each mode's fresh run with one metric scaled fails on that metric alone.
+#[test]
+fn a_20_percent_change_of_any_pinned_metric_fails_the_check() {
+    let mut checked = 0;
+    for (name, _) in cdsim_suite::SHIPPED {
+        let s = cdsim_suite::load(name);
+        let base = baseline::load(&baseline::baseline_path(&s.path, name), name).unwrap();
+        for (mode, entry) in &base.modes {
+            let now = baseline::run_entry(&s, mode, &Default::default()).unwrap();
+            let json = serde_json::to_value(&now).unwrap();
+            for (metric, m) in &entry.metrics {
+                if m.value.is_nan() || m.value == 0.0 {
+                    continue;
+                }
+                assert!(m.note.is_none(), "{name} {mode} {metric}: {:?}", m.note);
+                for factor in [1.2, 0.8] {
+                    let mut v = json.clone();
+                    let slot = match metric.as_str() {
+                        "k_cms1_final" => &mut v["k_cms_final"][0],
+                        "k_cms2_final" => &mut v["k_cms_final"][1],
+                        key => &mut v[key],
+                    };
+                    let x = slot
+                        .as_f64()
+                        .unwrap_or_else(|| panic!("{metric} not in the summary"));
+                    *slot = serde_json::json!(x * factor);
+                    let changed: cdsim::run::summary::Summary = serde_json::from_value(v).unwrap();
+                    let failed: Vec<String> = baseline::compare(mode, entry, &changed)
+                        .into_iter()
+                        .filter(|r| !r.pass)
+                        .map(|r| r.metric)
+                        .collect();
+                    assert!(
+                        failed.len() == 1 && &failed[0] == metric,
+                        "{name} {mode} {metric} × {factor}: failed {failed:?}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    // 9 entries of 12 pinned metrics (hole_x cms_only leaves its three chaotic peaks unpinned).
+    assert!(checked >= 2 * (9 * 12 - 3), "{checked}");
 }

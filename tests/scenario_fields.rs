@@ -143,6 +143,7 @@ const CHANGES: &[Change] = &[
     change("physics.damping_ratio", "1.0", World),
     change("physics.friction", "0.2", World),
     change("physics.prediction_distance", "0.001", World),
+    change("physics.active_contact_distance", "0.0001", World),
     change("physics.contact_frequency_hz", "120.0", World),
     change("physics.contact_damping_ratio", "0.5", World),
     change("physics.max_joint_speed", "1e-4", Physics),

@@ -109,7 +109,7 @@ enum Command {
         summaries: Option<PathBuf>,
     },
     /// How the contact metrics move with the physics' resolution (substeps, prediction distance,
-    /// contact stiffness), one setting at a time, each against its finest value.
+    /// active-contact distance, contact stiffness), one setting at a time, each against its finest value.
     Converge {
         /// Scenario file (TOML).
         scenario: PathBuf,
@@ -119,6 +119,10 @@ enum Command {
         /// Contact prediction distances to try, m (the last is the reference).
         #[arg(long, value_delimiter = ',', default_values_t = [0.0005, 0.001, 0.002, 0.004])]
         prediction: Vec<f64>,
+        /// Distances within which a contact always reaches the solver, m (the last, the
+        /// prediction distance, keeps every contact: the reference).
+        #[arg(long, value_delimiter = ',', default_values_t = [0.000025, 0.00005, 0.0001, 0.0002, 0.0005])]
+        active_contact: Vec<f64>,
         /// Contact natural frequencies to try, Hz (the last is the reference).
         #[arg(long, value_delimiter = ',', default_values_t = [120.0, 240.0, 480.0, 960.0])]
         contact_hz: Vec<f64>,
@@ -409,6 +413,7 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             scenario,
             substeps,
             prediction,
+            active_contact,
             contact_hz,
             json,
         } => {
@@ -418,6 +423,7 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
                 axes: vec![
                     (Knob::Substeps, substeps.iter().map(|&n| n as f64).collect()),
                     (Knob::PredictionDistance, prediction),
+                    (Knob::ActiveContactDistance, active_contact),
                     (Knob::ContactFrequency, contact_hz),
                 ]
                 .into_iter()

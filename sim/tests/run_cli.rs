@@ -456,6 +456,8 @@ fn converge_tabulates_each_setting_against_its_finest_value() {
         "2,4",
         "--prediction",
         "0.002",
+        "--active-contact",
+        "0.0005",
         "--contact-hz",
         "240",
         "--json",
@@ -470,9 +472,9 @@ fn converge_tabulates_each_setting_against_its_finest_value() {
     assert!(table.contains("| `physics.substeps` | 2 |"), "{table}");
     let rows: Vec<serde_json::Value> =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(rows.len(), 4, "{rows:?}");
+    assert_eq!(rows.len(), 5, "{rows:?}");
     // The finest value of each setting is its own reference; the coarser one differs from it.
-    for i in [1, 2, 3] {
+    for i in [1, 2, 3, 4] {
         assert_eq!(rows[i]["max_force_deviation"], 0.0, "{:?}", rows[i]);
     }
     let coarse = rows[0]["max_force_deviation"].as_f64().unwrap();

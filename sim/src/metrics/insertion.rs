@@ -4,7 +4,7 @@
 use nalgebra::{Isometry3, Vector3};
 use serde::Serialize;
 
-use super::regression::{FORCE, RegressionMetric};
+use super::regression::{FORCE_FLOOR_N, RegressionMetric};
 use crate::error::Error;
 use crate::run::events::EventKind;
 use crate::run::observer::{Observer, Tick, TickOutput};
@@ -43,6 +43,11 @@ pub struct InsertionSummary {
     pub mean_contact_force_n: f64,
     /// ∫ |F| dt of the total contact force (N·s).
     pub contact_impulse_ns: f64,
+    /// The work the tip's motion into the hole did against the contact, ∫ F_axial d(depth) (J):
+    /// the axial force pushing the peg out times each tick's gain in depth, summed (friction on
+    /// the wall and the chamfer's reaction; pressing on the bottom adds nothing).
+    #[serde(default)]
+    pub insertion_work_j: f64,
     /// Largest force measured by the F/T sensor (N).
     pub peak_ft_force_n: f64,
     /// Largest torque measured by the F/T sensor (N·m).
@@ -65,39 +70,25 @@ impl InsertionSummary {
         })
     }
 
-    /// The metrics a baseline pins, with their tolerances.
+    /// The metrics a baseline pins, with their floors ([`super::regression`]). Not the mean
+    /// contact force: over a whole run it is dominated by long light touches (0.19 N on hole_z)
+    /// and could drop to zero inside any useful tolerance; the insertion's work says what it cost.
     pub fn regression_metrics(&self) -> Vec<RegressionMetric> {
-        let (f_abs, f_rel) = FORCE;
+        let f = FORCE_FLOOR_N;
         vec![
-            RegressionMetric::new(
-                "peak_contact_force_n",
-                self.peak_contact_force_n,
-                f_abs,
-                f_rel,
-            ),
-            RegressionMetric::new(
-                "peak_lateral_force_n",
-                self.peak_lateral_force_n,
-                f_abs,
-                f_rel,
-            ),
-            RegressionMetric::new("peak_axial_force_n", self.peak_axial_force_n, f_abs, f_rel),
-            RegressionMetric::new(
-                "mean_contact_force_n",
-                self.mean_contact_force_n,
-                f_abs,
-                f_rel,
-            ),
-            RegressionMetric::new("contact_impulse_ns", self.contact_impulse_ns, 0.02, 0.10),
-            RegressionMetric::new("peak_ft_force_n", self.peak_ft_force_n, f_abs, f_rel),
-            RegressionMetric::new("peak_ft_torque_nm", self.peak_ft_torque_nm, 0.01, 0.10),
+            RegressionMetric::new("peak_contact_force_n", self.peak_contact_force_n, f),
+            RegressionMetric::new("peak_lateral_force_n", self.peak_lateral_force_n, f),
+            RegressionMetric::new("peak_axial_force_n", self.peak_axial_force_n, f),
+            RegressionMetric::new("insertion_work_j", self.insertion_work_j, 5e-5),
+            RegressionMetric::new("contact_impulse_ns", self.contact_impulse_ns, 0.005),
+            RegressionMetric::new("peak_ft_force_n", self.peak_ft_force_n, f),
+            RegressionMetric::new("peak_ft_torque_nm", self.peak_ft_torque_nm, 0.002),
             RegressionMetric::new(
                 "time_to_insert_s",
                 self.time_to_insert_s.unwrap_or(f64::NAN),
-                0.02,
-                0.0,
+                0.005,
             ),
-            RegressionMetric::new("insertion_depth_m", self.insertion_depth_m, 0.0005, 0.0),
+            RegressionMetric::new("insertion_depth_m", self.insertion_depth_m, 1e-4),
         ]
     }
 }
@@ -178,6 +169,9 @@ pub struct InsertionMetrics {
     contact_ticks: u64,
     force_sum: f64,
     filter: ForceFilter,
+    hole: Hole,
+    /// The tip's depth at the last tick (m).
+    last_depth: Option<f64>,
 }
 
 impl InsertionMetrics {
@@ -190,6 +184,8 @@ impl InsertionMetrics {
             contact_ticks: 0,
             force_sum: 0.0,
             filter: ForceFilter::new(hole, dt),
+            hole,
+            last_depth: None,
         }
     }
 }
@@ -224,6 +220,9 @@ impl Observer for InsertionMetrics {
         let deflection = (sample.q - out.command.q_cmd).amax();
         s.max_joint_deflection_rad = s.max_joint_deflection_rad.max(deflection);
         let wrench = &contact.wrench;
+        let gained = tick.tip.depth - self.last_depth.unwrap_or(tick.tip.depth);
+        self.last_depth = Some(tick.tip.depth);
+        s.insertion_work_j += self.hole.split(&wrench.force_world, obj).axial * gained;
         let f = self.filter.push(contact, obj);
         s.peak_ft_force_n = s.peak_ft_force_n.max(f.ft_force_n);
         s.peak_ft_torque_nm = s.peak_ft_torque_nm.max(f.ft_torque_nm);

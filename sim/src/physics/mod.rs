@@ -8,6 +8,7 @@
 //! perfect model does.
 
 pub mod arm;
+pub mod contacts;
 pub mod groups;
 pub mod sensor;
 pub mod shapes;

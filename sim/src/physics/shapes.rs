@@ -2,7 +2,7 @@
 //! the contact-geometry tests, which must see the same shapes).
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
-use rapier3d::prelude::{Collider, ColliderBuilder};
+use rapier3d::prelude::{ActiveHooks, Collider, ColliderBuilder};
 
 use super::groups::Role;
 use super::units::Units;
@@ -44,6 +44,7 @@ pub fn peg_collider(
         .density(units.density(peg.density))
         .friction(physics.friction as _)
         .collision_groups(Role::Peg.groups())
+        .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS | ActiveHooks::MODIFY_SOLVER_CONTACTS)
         .build()
 }
 
@@ -66,6 +67,9 @@ pub fn hole_colliders(
                 .density(units.density(hole.density))
                 .friction(physics.friction as _)
                 .collision_groups(Role::Block.groups())
+                .active_hooks(
+                    ActiveHooks::FILTER_CONTACT_PAIRS | ActiveHooks::MODIFY_SOLVER_CONTACTS,
+                )
                 .build()
         })
         .collect()

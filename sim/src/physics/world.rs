@@ -8,6 +8,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::prelude::*;
 
 use super::arm::{ArmHandles, load_arm};
+use super::contacts::LoadPathContacts;
 use super::groups::Role;
 use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
@@ -35,6 +36,8 @@ pub struct CellWorld {
     pub units: Units,
     /// The scenario file, for messages.
     source: PathBuf,
+    /// Which of the peg's contacts reach the solver.
+    contacts: LoadPathContacts,
 }
 
 /// An empty rapier world with the integration and contact settings of `spec` in `units`: what
@@ -126,6 +129,12 @@ impl CellWorld {
             mb.forward_kinematics(&world.bodies, true);
             mb.update_rigid_bodies(&mut world.bodies, true);
         }
+        let contacts = LoadPathContacts::new(
+            &world.bodies,
+            &world.colliders,
+            units.length(spec.active_contact_distance),
+            units.length(spec.prediction_distance),
+        );
         let mut out = Self {
             world,
             arms: [arm_a, arm_b],
@@ -138,6 +147,7 @@ impl CellWorld {
             steps: 0,
             units,
             source: scenario.path.clone(),
+            contacts,
         };
         let k = CellVector::repeat(100.0);
         out.set_impedance(q0, &k);
@@ -325,6 +335,7 @@ impl CellWorld {
         let w = &self.world;
         let mut out = format!("{:?}\n", w.integration_parameters);
         let _ = writeln!(out, "gravity {:?}", w.gravity);
+        let _ = writeln!(out, "{}", self.contacts.describe());
         for (h, b) in w.bodies.iter() {
             let _ = writeln!(
                 out,
@@ -391,7 +402,8 @@ impl CellWorld {
         self.world.integration_parameters.dt = h as Real;
         reading.wrench = Default::default();
         for _ in 0..n {
-            self.world.step();
+            self.contacts.prepare(&self.world.bodies, h as Real);
+            self.world.step_with_events(&self.contacts, &());
             self.steps += 1;
             let w = sensor::read(
                 &self.world,

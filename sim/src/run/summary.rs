@@ -149,32 +149,25 @@ impl Summary {
         std::fs::write(path, text + "\n").map_err(io)
     }
 
-    /// The metrics a contact-force baseline pins (physics summaries), with their tolerances.
+    /// The metrics a contact-force baseline pins (physics summaries), with their floors.
     pub fn regression_metrics(&self) -> Vec<RegressionMetric> {
         let mut m = self
             .physics
             .as_ref()
             .map(InsertionSummary::regression_metrics)
             .unwrap_or_default();
-        m.push(RegressionMetric::new(
-            "e_K_final",
-            self.e_k_final,
-            0.005,
-            0.0,
-        ));
+        m.push(RegressionMetric::new("e_K_final", self.e_k_final, 0.002));
         // A controller without common mode stiffnesses has none to pin.
         if self.k_cms_final.iter().all(|k| k.is_finite()) {
             m.push(RegressionMetric::new(
                 "k_cms1_final",
                 self.k_cms_final[0],
-                0.0,
-                0.02,
+                1.0,
             ));
             m.push(RegressionMetric::new(
                 "k_cms2_final",
                 self.k_cms_final[1],
-                0.0,
-                0.02,
+                1.0,
             ));
         }
         m

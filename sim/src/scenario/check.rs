@@ -196,6 +196,12 @@ impl PhysicsSpec {
                 format!("= {} m: must be at most 0.1 m", self.prediction_distance),
             ));
         }
+        if !(self.active_contact_distance >= 0.0 && self.active_contact_distance.is_finite()) {
+            return Err(invalid(
+                "physics.active_contact_distance",
+                format!("{} must be finite and ≥ 0", self.active_contact_distance),
+            ));
+        }
         if self.substeps == 0 || self.substeps > 100 {
             return Err(invalid(
                 "physics.substeps",

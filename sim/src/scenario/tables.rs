@@ -211,6 +211,10 @@ pub struct PhysicsSpec {
     /// Contact prediction distance, m (rapier's default 2 cm is far too coarse here; 0.5 mm is
     /// within 0.8 % of 4 mm on every contact metric, `cdsim converge`).
     pub prediction_distance: f64,
+    /// Separation, m, within which a solver contact of the peg always reaches the solver; a
+    /// farther one only when twice the bodies' relative travel in a step would reach it
+    /// (`physics::contacts`). ≥ `prediction_distance` keeps every contact (rapier's own rule).
+    pub active_contact_distance: f64,
     /// Natural frequency of contact softness, Hz.
     pub contact_frequency_hz: f64,
     /// Damping ratio of contact softness.
@@ -230,6 +234,7 @@ impl Default for PhysicsSpec {
             damping_ratio: 0.7,
             friction: 0.4,
             prediction_distance: 0.0005,
+            active_contact_distance: 0.00005,
             contact_frequency_hz: 240.0,
             contact_damping_ratio: 1.0,
             max_joint_speed: 20.0,

@@ -2,11 +2,12 @@
 //! the settings that produced them and a tolerance per metric; and the commands on them
 //! (`cdsim bless`, `cdsim check`, `cdsim compare`).
 //!
-//! Tolerances (a metric passes when |now − baseline| ≤ abs + rel·|baseline|): forces 0.2 N + 10 %,
-//! contact impulse 0.02 N·s + 10 %, time to insert 0.02 s, e_K 0.005, k_cms 2 %, depth 0.5 mm,
-//! success exactly. The same machine reproduces every metric bit for bit (determinism test); the
-//! tolerances absorb floating-point differences across machines and compilers, while a physical change
-//! (friction ×2, another clearance) moves the forces well past them.
+//! Tolerances have a provenance (`metrics::regression`): each is `k · spread + floor`, the spread
+//! measured by `cdsim bless` over runs from float-level perturbations of the start posture, and
+//! stored with it; success must match exactly. The same machine reproduces every metric bit for
+//! bit (determinism test); the tolerances absorb what rounding differences across machines and
+//! compilers do to a chaotic contact, while a physical change (friction ×2, another clearance)
+//! moves the forces well past them, and a change of 20 % in any pinned metric fails (tested).
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -16,6 +17,7 @@ use cdsim_controller::controller::Mode;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::metrics::regression::{PERTURBATION_RAD, PIN_LIMIT, SPREAD_K, SPREAD_RUNS};
 use crate::run::controllers::Registry;
 use crate::run::paper::PaperController;
 use crate::run::runner::{RunJob, completed};
@@ -23,25 +25,55 @@ use crate::run::summary::Summary;
 use crate::scenario::loaded::Scenario;
 
 /// Format version of the baseline files.
-pub const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 2;
 
-/// One metric's baseline value and tolerance.
+/// One metric's baseline value and tolerance, with where the tolerance comes from.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Metric {
     /// NaN (`null`) for a metric the run did not reach (no insertion: no time to insert).
     #[serde(deserialize_with = "crate::json_matrix::nan_as_null::number")]
     pub value: f64,
-    /// Absolute tolerance (the metric's unit).
-    pub abs: f64,
-    /// Relative tolerance (fraction of |value|).
-    pub rel: f64,
+    /// A run passes when |now − value| ≤ tolerance (the metric's unit).
+    pub tolerance: f64,
+    /// The largest |perturbed − value| over the provenance's runs.
+    pub spread: f64,
+    /// The metric's floor (its resolution).
+    pub floor: f64,
+    /// Why a tolerance ≥ 50 % of the value stands, written by the bless that made it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 impl Metric {
     /// Whether `now` is within tolerance.
     pub fn passes(&self, now: f64) -> bool {
-        (now - self.value).abs() <= self.abs + self.rel * self.value.abs()
+        (now - self.value).abs() <= self.tolerance
+    }
+}
+
+/// How a baseline's tolerances were measured.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Provenance {
+    /// Perturbed runs per mode.
+    pub runs: usize,
+    /// Each start joint angle moved by a seeded uniform draw in ± this (rad).
+    pub perturbation_rad: f64,
+    /// tolerance = k · spread + floor.
+    pub k: f64,
+    /// A metric whose tolerance would be this fraction of its value or more is not pinned.
+    pub pin_limit: f64,
+}
+
+impl Default for Provenance {
+    fn default() -> Self {
+        Self {
+            runs: SPREAD_RUNS,
+            perturbation_rad: PERTURBATION_RAD,
+            k: SPREAD_K,
+            pin_limit: PIN_LIMIT,
+        }
     }
 }
 
@@ -102,6 +134,9 @@ impl<'de> Deserialize<'de> for Entry {
 pub struct ModeBaseline {
     pub success: bool,
     pub metrics: BTreeMap<String, Metric>,
+    /// The metrics left unpinned, each with why (its measured spread).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub unpinned: BTreeMap<String, String>,
 }
 
 /// A baseline file.
@@ -114,27 +149,124 @@ pub struct BaselineFile {
     pub rapier_version: String,
     /// The scenario settings that produced them (the scenario file as parsed).
     pub settings: serde_json::Value,
+    /// How the tolerances were measured.
+    pub provenance: Provenance,
     /// Keyed by mode (`cds_cms`, `cms_only`, `fixed`) or controller kind.
     pub modes: BTreeMap<Entry, ModeBaseline>,
 }
 
-/// The baseline entry for a summary, with the tolerances its metrics declare.
-pub fn mode_baseline(s: &Summary) -> ModeBaseline {
-    ModeBaseline {
-        success: s.physics.as_ref().is_some_and(|p| p.success),
-        metrics: s
-            .regression_metrics()
-            .into_iter()
-            .map(|m| {
-                let metric = Metric {
-                    value: m.value,
-                    abs: m.abs,
-                    rel: m.rel,
-                };
-                (m.name.to_owned(), metric)
-            })
-            .collect(),
+/// The baseline entry for the nominal summary, its tolerances from the spread of the `perturbed`
+/// summaries (runs of the same entry from perturbed start postures). Fails when a perturbed run
+/// does not end as the nominal one (success, or a metric reached in one and not the other): a
+/// baseline on that edge would pass or fail by rounding.
+pub fn mode_baseline(
+    nominal: &Summary,
+    perturbed: &[Summary],
+    provenance: &Provenance,
+) -> std::result::Result<ModeBaseline, String> {
+    let success = |s: &Summary| s.physics.as_ref().is_some_and(|p| p.success);
+    if let Some(i) = perturbed
+        .iter()
+        .position(|p| success(p) != success(nominal))
+    {
+        return Err(format!(
+            "perturbed run {} (start posture moved by ≤ {:e} rad) {} where the nominal run {}: the outcome is on a knife edge, not a baseline",
+            i + 1,
+            provenance.perturbation_rad,
+            if success(&perturbed[i]) {
+                "inserted"
+            } else {
+                "did not insert"
+            },
+            if success(nominal) {
+                "inserted"
+            } else {
+                "did not"
+            },
+        ));
     }
+    let (mut metrics, mut unpinned) = (BTreeMap::new(), BTreeMap::new());
+    for m in nominal.regression_metrics() {
+        let mut spread = 0.0_f64;
+        for (i, p) in perturbed.iter().enumerate() {
+            let v = p
+                .regression_metrics()
+                .into_iter()
+                .find(|x| x.name == m.name)
+                .map_or(f64::NAN, |x| x.value);
+            match (v.is_nan(), m.value.is_nan()) {
+                (true, true) => {}
+                (false, false) => spread = spread.max((v - m.value).abs()),
+                _ => {
+                    return Err(format!(
+                        "{}: perturbed run {} {} it, the nominal run {}",
+                        m.name,
+                        i + 1,
+                        if v.is_nan() {
+                            "did not reach"
+                        } else {
+                            "reached"
+                        },
+                        if m.value.is_nan() { "did not" } else { "did" }
+                    ));
+                }
+            }
+        }
+        let tolerance = provenance.k * spread + m.floor;
+        let share = 100.0 * tolerance / m.value.abs();
+        if tolerance >= provenance.pin_limit * m.value.abs() && spread > 0.0 {
+            unpinned.insert(
+                m.name.to_owned(),
+                format!(
+                    "not pinned: its spread over {} perturbed starts is {spread:.4} ({:.1} % of {:.4}), so a tolerance of {} × that + floor {} would be {share:.0} % of the value, too wide to catch a {:.0} % regression",
+                    perturbed.len(),
+                    100.0 * spread / m.value.abs(),
+                    m.value,
+                    provenance.k,
+                    m.floor,
+                    100.0 * provenance.pin_limit
+                ),
+            );
+            continue;
+        }
+        let note = (tolerance >= 0.5 * m.value.abs()).then(|| {
+            format!(
+                "tolerance {tolerance:.4} is {share:.0} % of the value {:.4}: the perturbed starts do not move it; the floor {} is the metric's resolution",
+                m.value, m.floor
+            )
+        });
+        metrics.insert(
+            m.name.to_owned(),
+            Metric {
+                value: m.value,
+                tolerance,
+                spread,
+                floor: m.floor,
+                note,
+            },
+        );
+    }
+    Ok(ModeBaseline {
+        success: success(nominal),
+        metrics,
+        unpinned,
+    })
+}
+
+/// `scenario` with every start joint angle moved by a draw in ±`amplitude` (seeded by `seed`).
+pub fn perturbed_start(scenario: &Scenario, amplitude: f64, seed: u64) -> Result<Scenario> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let s = scenario.spec();
+    let mut moved = |q: &[f64]| {
+        toml::Value::Array(
+            q.iter()
+                .map(|v| toml::Value::Float(v + rng.random_range(-amplitude..=amplitude)))
+                .collect(),
+        )
+    };
+    let (a, b) = (moved(&s.arm_a.q_init), moved(&s.arm_b.q_init));
+    scenario.with(&[("arm_a.q_init", a), ("arm_b.q_init", b)])
 }
 
 /// `assets/baselines/<name>.json` next to a scenario in `assets/scenarios/`.
@@ -198,18 +330,29 @@ pub fn load(path: &Path, scenario: &str) -> Result<BaselineFile> {
             ));
         }
         for (name, m) in &entry.metrics {
-            let sane = m.abs.is_finite()
-                && m.abs >= 0.0
-                && m.rel.is_finite()
-                && (0.0..=1.0).contains(&m.rel)
-                && m.abs <= m.value.abs().max(1.0);
+            let k = file.provenance.k;
+            let derived = k * m.spread + m.floor;
+            let sane = [m.tolerance, m.spread, m.floor, k]
+                .iter()
+                .all(|v| v.is_finite() && *v >= 0.0)
+                && (m.tolerance - derived).abs() <= 1e-9 * derived.max(1.0);
             if !sane {
                 return Err(unusable(
                     path,
                     scenario,
                     &format!(
-                        "malformed baseline (`{mode}` `{name}`: tolerance abs {} rel {} must be ≥ 0, rel ≤ 1 and abs ≤ max(|value|, 1))",
-                        m.abs, m.rel
+                        "malformed baseline (`{mode}` `{name}`: tolerance {} is not k·spread + floor = {k}·{} + {}, all finite and ≥ 0)",
+                        m.tolerance, m.spread, m.floor
+                    ),
+                ));
+            }
+            if m.tolerance >= 0.5 * m.value.abs() && m.note.is_none() {
+                return Err(unusable(
+                    path,
+                    scenario,
+                    &format!(
+                        "malformed baseline (`{mode}` `{name}`: tolerance {} is ≥ 50 % of the value {} with no note saying why)",
+                        m.tolerance, m.value
                     ),
                 ));
             }
@@ -264,7 +407,7 @@ pub fn compare(mode: &Entry, base: &ModeBaseline, now: &Summary) -> Vec<CheckRow
             metric: name.clone(),
             baseline: b.value,
             now: v,
-            tolerance: b.abs + b.rel * b.value.abs(),
+            tolerance: b.tolerance,
             pass: both_nan || b.passes(v),
         });
     }
@@ -402,11 +545,32 @@ pub fn bless(
             scenario: name.clone(),
             rapier_version: rapier3d::VERSION.into(),
             settings,
+            provenance: Provenance::default(),
             modes: old.as_ref().map(|o| o.modes.clone()).unwrap_or_default(),
         };
+        let starts: Vec<Scenario> = (0..new.provenance.runs as u64)
+            .map(|seed| perturbed_start(&scenario, new.provenance.perturbation_rad, seed))
+            .collect::<Result<_>>()?;
         for mode in modes {
+            use rayon::prelude::*;
             let summary = run_entry(&scenario, &mode, registry)?;
-            let entry = mode_baseline(&summary);
+            let perturbed: Vec<Summary> = starts
+                .par_iter()
+                .map(|s| run_entry(s, &mode, registry))
+                .collect::<Result<_>>()?;
+            let entry = mode_baseline(&summary, &perturbed, &new.provenance).map_err(|why| {
+                Error::Baseline {
+                    path: path.clone(),
+                    message: format!("{mode}: cannot bless: {why}"),
+                }
+            })?;
+            let notes = entry
+                .metrics
+                .iter()
+                .filter_map(|(k, m)| Some((k, m.note.as_ref()?)));
+            for (metric, why) in notes.chain(&entry.unpinned) {
+                writeln!(out, "{name} {mode}: {metric}: {why}").map_err(stdout_error)?;
+            }
             let report = match old.as_ref().and_then(|o| o.modes.get(&mode)) {
                 Some(prev) => {
                     let changed: Vec<_> = compare(&mode, prev, &summary)

@@ -1,8 +1,9 @@
 //! `cdsim converge`: how the contact metrics move with the physics' resolution. One setting is
 //! varied at a time around the scenario's own (physics substeps per tick, contact prediction
-//! distance, contact stiffness), every run in the physics with the scenario's mode, and each
-//! metric is compared with the finest value of that setting (most substeps, largest prediction
-//! distance, stiffest contacts), the closest the engine gets to converged; each row also carries
+//! distance, the distance within which contacts always reach the solver, contact stiffness),
+//! every run in the physics with the scenario's mode, and each metric is compared with the
+//! finest value of that setting (most substeps, largest prediction and active distances,
+//! stiffest contacts), the closest the engine gets to converged; each row also carries
 //! the two physical checks of Eq. 3 at that setting (probe-stiffness, and the F/T at rest against
 //! K_c·Δx). The defaults are chosen from this table (docs/physics.md).
 
@@ -24,6 +25,9 @@ pub enum Knob {
     Substeps,
     /// `physics.prediction_distance` (m).
     PredictionDistance,
+    /// `physics.active_contact_distance` (m); its finest value is the prediction distance,
+    /// where every contact rapier finds reaches the solver.
+    ActiveContactDistance,
     /// `physics.contact_frequency_hz`.
     ContactFrequency,
 }
@@ -34,6 +38,7 @@ impl Knob {
         match self {
             Knob::Substeps => "physics.substeps",
             Knob::PredictionDistance => "physics.prediction_distance",
+            Knob::ActiveContactDistance => "physics.active_contact_distance",
             Knob::ContactFrequency => "physics.contact_frequency_hz",
         }
     }
@@ -60,6 +65,10 @@ impl Default for Study {
             axes: vec![
                 (Knob::Substeps, vec![1.0, 2.0, 4.0, 8.0, 16.0]),
                 (Knob::PredictionDistance, vec![0.0005, 0.001, 0.002, 0.004]),
+                (
+                    Knob::ActiveContactDistance,
+                    vec![0.000025, 0.00005, 0.0001, 0.0002, 0.0005],
+                ),
                 (Knob::ContactFrequency, vec![120.0, 240.0, 480.0, 960.0]),
             ],
         }

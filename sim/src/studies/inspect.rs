@@ -103,6 +103,90 @@ pub struct InspectReport {
     pub ellipses: std::collections::BTreeMap<&'static str, EllipseReport>,
     /// What `cdsim run` of this scenario in the physics will cost ([`crate::cost`]).
     pub physics_run_cost: RunCost,
+    /// The contact shapes the physics builds, in the flange frames that carry them: what a twin
+    /// of the cell in another simulator needs (`benches/mujoco_twin.py`).
+    pub geometry: Geometry,
+}
+
+/// The peg and the block as the physics builds them (`physics::shapes`), SI units.
+#[derive(Debug, Serialize)]
+pub struct Geometry {
+    /// The peg on arm B's flange: a cylinder along the z axis of `T_flange_peg` (its centre).
+    pub peg: PegGeometry,
+    /// The block's cuboids on arm A's flange.
+    pub block: Vec<BoxGeometry>,
+    /// Densities, kg/m³.
+    pub peg_density: f64,
+    pub block_density: f64,
+    /// Friction coefficient of peg and block.
+    pub friction: f64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct PegGeometry {
+    pub radius: f64,
+    /// Half its length along its axis (a round tip's hemispheres included).
+    pub half_length: f64,
+    /// The flat end's edge fillet (0 for a round tip, a capsule).
+    pub edge_radius: f64,
+    /// "flat" (a cylinder) or "round" (a capsule).
+    pub tip: &'static str,
+    #[serde(rename = "T_flange_peg")]
+    pub t_flange_peg: Vec<Vec<f64>>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct BoxGeometry {
+    pub half_extents: [f64; 3],
+    #[serde(rename = "T_flange_box")]
+    pub t_flange_box: Vec<Vec<f64>>,
+}
+
+impl Geometry {
+    fn of(scenario: &Scenario, cell: &cdsim_controller::DualArmCell) -> Self {
+        use crate::scenario::scene::{self, PegProfile};
+        let s = scenario.spec();
+        let shape = scene::peg_shape(&s.peg);
+        let t_flange_peg = homogeneous(&(cell.t_flange_tool * shape.t_tool_centre));
+        let peg = match shape.profile {
+            PegProfile::Capsule {
+                radius,
+                half_height,
+            } => PegGeometry {
+                radius,
+                half_length: half_height + radius,
+                edge_radius: 0.0,
+                tip: "round",
+                t_flange_peg,
+            },
+            PegProfile::RoundCylinder {
+                radius,
+                half_height,
+                edge_radius,
+            } => PegGeometry {
+                radius,
+                half_length: half_height,
+                edge_radius,
+                tip: "flat",
+                t_flange_peg,
+            },
+        };
+        let t_flange_obj = cell.t_flange_obj * scenario.hole().t_obj_hole;
+        let block = scene::hole_pieces(&s.peg, &s.hole, s.object.hole_axis.index())
+            .into_iter()
+            .map(|p| BoxGeometry {
+                half_extents: p.half_extents.into(),
+                t_flange_box: homogeneous(&(t_flange_obj * p.pose)),
+            })
+            .collect();
+        Self {
+            peg,
+            block,
+            peg_density: s.peg.density,
+            block_density: s.hole.density,
+            friction: s.physics.friction,
+        }
+    }
 }
 
 /// Condition number σ_max/σ_min of a 6×14 Jacobian (∞ when rank-deficient).
@@ -185,6 +269,7 @@ impl InspectReport {
             at: "start",
             ellipses: ellipses(&k_c),
             physics_run_cost: RunCost::of(scenario, PlantKind::Physics),
+            geometry: Geometry::of(scenario, &cell),
         })
     }
 }
