@@ -18,7 +18,7 @@
 use rapier3d::math::{Pose, Vector};
 use rapier3d::prelude::{
     ColliderSet, ContactModificationContext, PairFilterContext, PhysicsHooks, Real,
-    RigidBodyHandle, RigidBodySet, Shape, SolverFlags,
+    RigidBodyHandle, RigidBodySet, Shape, ShapeType, SolverFlags,
 };
 
 /// The multiple of the step's relative travel within which a contact is kept (beyond `floor`):
@@ -126,6 +126,15 @@ enum Extent {
 
 impl Extent {
     fn of(shape: &dyn Shape, pose: &Pose) -> Option<Self> {
+        // One virtual call for the type; the casts below are then checked, not tried in turn.
+        match shape.shape_type() {
+            ShapeType::Cuboid
+            | ShapeType::RoundCylinder
+            | ShapeType::Ball
+            | ShapeType::Cylinder
+            | ShapeType::Capsule => {}
+            _ => return None,
+        }
         if let Some(c) = shape.as_cuboid() {
             let r = pose.rotation;
             return Some(Extent::Box {
@@ -256,6 +265,10 @@ impl PhysicsHooks for LoadPathContacts {
     /// [`Self::modify_solver_contacts`] would keep any of their contacts at the bodies' largest
     /// relative speed. Pairs of other shapes than boxes, balls, cylinders and capsules pass.
     fn filter_contact_pair(&self, context: &PairFilterContext) -> Option<SolverFlags> {
+        let limit = self.reach(self.pair_speed(context.rigid_body1, context.rigid_body2));
+        if limit >= self.prediction {
+            return Some(SolverFlags::default());
+        }
         let (c1, c2) = (
             &context.colliders[context.collider1],
             &context.colliders[context.collider2],
@@ -266,8 +279,7 @@ impl PhysicsHooks for LoadPathContacts {
         ) else {
             return Some(SolverFlags::default());
         };
-        let limit = self.reach(self.pair_speed(context.rigid_body1, context.rigid_body2));
-        (limit >= self.prediction || !separated(&a, &b, limit)).then(SolverFlags::default)
+        (!separated(&a, &b, limit)).then(SolverFlags::default)
     }
 
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
