@@ -28,6 +28,12 @@
 //!   0002 (inert limit rows) 32.6 / 377 µs, 0003 (leading columns) 29.5 / 367 µs, both 27.7 /
 //!   371 µs (free ×0.81; in contact within the rounds' spread, 366–394 µs). Summaries of the
 //!   three scenarios bit-identical to the pristine build's (every key but `timing`).
+//! - 2026-12-18, `physics.active_contact_distance` (the contact hook, `physics/contacts.rs`),
+//!   `-- physics_tick --warm-up-time 1 --measurement-time 3`, both in one run:
+//!   physics_tick_in_contact 92.0 µs against physics_tick_in_contact_every_contact 387.8 µs
+//!   (226 → 20 solver contacts; 292 pairs, most now skipped before the narrow phase);
+//!   physics_tick_free 27.3 µs. `benches/mujoco_twin.py` pairs these with a MuJoCo 4.1.0 twin:
+//!   9.7 / 86.8 µs per simulated ms (2.8× free, 1.06× in contact).
 
 use cdsim::physics::PhysicsPlant;
 use cdsim::record::{Recorder, RecorderOptions};

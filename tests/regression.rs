@@ -56,6 +56,20 @@ fn doubled_friction_fails_the_check() {
         failed.contains(&"peak_axial_force_n"),
         "the check missed friction ×2: {failed:?}"
     );
+    // The insertion's work is mostly wall friction, ∫ μ N d(depth): doubling μ about doubles it
+    // (measured 3.0 → 5.9 mJ), and it is bounded by the peak axial force times the stroke.
+    let base_work = base.modes[&CDS_CMS].metrics["insertion_work_j"].value;
+    let p = now.physics.as_ref().unwrap();
+    let ratio = p.insertion_work_j / base_work;
+    assert!(
+        (1.6..=2.4).contains(&ratio),
+        "work × {ratio} for friction × 2"
+    );
+    assert!(
+        p.insertion_work_j > 0.0
+            && p.insertion_work_j <= p.peak_axial_force_n * p.max_insertion_depth_m,
+        "{p:?}"
+    );
 }
 
 #[test]
