@@ -34,6 +34,10 @@
 //!   (226 → 20 solver contacts; 292 pairs, most now skipped before the narrow phase);
 //!   physics_tick_free 27.3 µs. `benches/mujoco_twin.py` pairs these with a MuJoCo 4.1.0 twin:
 //!   9.7 / 86.8 µs per simulated ms (2.8× free, 1.06× in contact).
+//! - 2026-12-18, vendored patch 0004 (one M⁻¹ per multibody per step), five rounds alternating
+//!   the builds, `-- physics_tick --warm-up-time 1 --measurement-time 2`, medians: free
+//!   28.0 → 28.1 µs, in contact 93.8 → 90.7 µs, every contact 400 → 341 µs. The twin after it
+//!   (medians of 7 chunks): 9.8 / 78–80 µs, 2.9× free, 1.1–1.2× in contact.
 
 use cdsim::physics::PhysicsPlant;
 use cdsim::record::{Recorder, RecorderOptions};

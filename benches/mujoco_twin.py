@@ -223,7 +223,8 @@ def criterion_medians() -> dict[str, float]:
 
 
 def time_steps(model, data, steps: int, push=None) -> tuple[float, float, float]:
-    """µs per step; mean contacts and constraint rows per step."""
+    """µs per step (the median of 7 chunks: this kind of machine is noisy, as criterion's
+    medians are); mean contacts and constraint rows per step."""
     import mujoco
 
     ncon = nefc = 0
@@ -231,14 +232,18 @@ def time_steps(model, data, steps: int, push=None) -> tuple[float, float, float]
         if push is not None:
             push(data)
         mujoco.mj_step(model, data)
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        if push is not None:
-            push(data)
-        mujoco.mj_step(model, data)
-        ncon += data.ncon
-        nefc += data.nefc
-    return (time.perf_counter() - t0) / steps * 1e6, ncon / steps, nefc / steps
+    chunks, per = [], max(1, steps // 7)
+    for _ in range(7):
+        t0 = time.perf_counter()
+        for _ in range(per):
+            if push is not None:
+                push(data)
+            mujoco.mj_step(model, data)
+            ncon += data.ncon
+            nefc += data.nefc
+        chunks.append((time.perf_counter() - t0) / per * 1e6)
+    n = 7 * per
+    return float(np.median(chunks)), ncon / n, nefc / n
 
 
 def main() -> int:

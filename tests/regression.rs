@@ -239,6 +239,16 @@ fn a_20_percent_change_of_any_pinned_metric_fails_the_check() {
             }
         }
     }
-    // 9 entries of 12 pinned metrics (hole_x cms_only leaves its three chaotic peaks unpinned).
-    assert!(checked >= 2 * (9 * 12 - 3), "{checked}");
+    // 9 entries of 12 metrics, less the few left unpinned with their reason (hole_x cms_only's
+    // chaotic peaks): most of the baselines' metrics are pinned and tested here.
+    let unpinned: usize = cdsim_suite::SHIPPED
+        .iter()
+        .map(|(name, _)| {
+            let s = cdsim_suite::load(name);
+            let b = baseline::load(&baseline::baseline_path(&s.path, name), name).unwrap();
+            b.modes.values().map(|m| m.unpinned.len()).sum::<usize>()
+        })
+        .sum();
+    assert!(unpinned <= 6, "{unpinned} metrics unpinned");
+    assert_eq!(checked, 2 * (9 * 12 - unpinned), "{checked}");
 }
