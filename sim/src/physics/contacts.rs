@@ -126,61 +126,53 @@ enum Extent {
 
 impl Extent {
     fn of(shape: &dyn Shape, pose: &Pose) -> Option<Self> {
-        // One virtual call for the type; the casts below are then checked, not tried in turn.
-        match shape.shape_type() {
-            ShapeType::Cuboid
-            | ShapeType::RoundCylinder
-            | ShapeType::Ball
-            | ShapeType::Cylinder
-            | ShapeType::Capsule => {}
+        let swept = |axis, half, radius, ball| Extent::Swept {
+            centre: pose.translation,
+            axis,
+            half,
+            radius,
+            ball,
+        };
+        // One virtual call for the type; each arm's cast is then a check.
+        Some(match shape.shape_type() {
+            ShapeType::Cuboid => {
+                let r = pose.rotation;
+                Extent::Box {
+                    centre: pose.translation,
+                    axes: [r * Vector::X, r * Vector::Y, r * Vector::Z],
+                    half: shape.as_cuboid()?.half_extents,
+                }
+            }
+            ShapeType::RoundCylinder => {
+                let rc = shape.as_round_cylinder()?;
+                let c = &rc.inner_shape;
+                swept(
+                    pose.rotation * Vector::Y,
+                    c.half_height,
+                    c.radius,
+                    rc.border_radius,
+                )
+            }
+            ShapeType::Cylinder => {
+                let c = shape.as_cylinder()?;
+                swept(pose.rotation * Vector::Y, c.half_height, c.radius, 0.0)
+            }
+            ShapeType::Ball => swept(Vector::Z, 0.0, 0.0, shape.as_ball()?.radius),
+            ShapeType::Capsule => {
+                let c = shape.as_capsule()?;
+                let (a, b) = (
+                    pose.transform_point(c.segment.a),
+                    pose.transform_point(c.segment.b),
+                );
+                Extent::Swept {
+                    centre: 0.5 * (a + b),
+                    axis: (b - a).normalize_or_zero(),
+                    half: 0.5 * (b - a).length(),
+                    radius: 0.0,
+                    ball: c.radius,
+                }
+            }
             _ => return None,
-        }
-        if let Some(c) = shape.as_cuboid() {
-            let r = pose.rotation;
-            return Some(Extent::Box {
-                centre: pose.translation,
-                axes: [r * Vector::X, r * Vector::Y, r * Vector::Z],
-                half: c.half_extents,
-            });
-        }
-        if let Some(rc) = shape.as_round_cylinder() {
-            return Some(Extent::Swept {
-                centre: pose.translation,
-                axis: pose.rotation * Vector::Y,
-                half: rc.inner_shape.half_height,
-                radius: rc.inner_shape.radius,
-                ball: rc.border_radius,
-            });
-        }
-        if let Some(b) = shape.as_ball() {
-            return Some(Extent::Swept {
-                centre: pose.translation,
-                axis: Vector::Z,
-                half: 0.0,
-                radius: 0.0,
-                ball: b.radius,
-            });
-        }
-        if let Some(c) = shape.as_cylinder() {
-            return Some(Extent::Swept {
-                centre: pose.translation,
-                axis: pose.rotation * Vector::Y,
-                half: c.half_height,
-                radius: c.radius,
-                ball: 0.0,
-            });
-        }
-        let c = shape.as_capsule()?;
-        let (a, b) = (
-            pose.transform_point(c.segment.a),
-            pose.transform_point(c.segment.b),
-        );
-        Some(Extent::Swept {
-            centre: 0.5 * (a + b),
-            axis: (b - a).normalize_or_zero(),
-            half: 0.5 * (b - a).length(),
-            radius: 0.0,
-            ball: c.radius,
         })
     }
 

@@ -185,15 +185,18 @@ pub fn mode_baseline(
             },
         ));
     }
+    let runs: Vec<BTreeMap<&str, f64>> = perturbed
+        .iter()
+        .map(|p| {
+            let metrics = p.regression_metrics().into_iter();
+            metrics.map(|x| (x.name, x.value)).collect()
+        })
+        .collect();
     let (mut metrics, mut unpinned) = (BTreeMap::new(), BTreeMap::new());
     for m in nominal.regression_metrics() {
         let mut spread = 0.0_f64;
-        for (i, p) in perturbed.iter().enumerate() {
-            let v = p
-                .regression_metrics()
-                .into_iter()
-                .find(|x| x.name == m.name)
-                .map_or(f64::NAN, |x| x.value);
+        for (i, run) in runs.iter().enumerate() {
+            let v = run.get(m.name).copied().unwrap_or(f64::NAN);
             match (v.is_nan(), m.value.is_nan()) {
                 (true, true) => {}
                 (false, false) => spread = spread.max((v - m.value).abs()),

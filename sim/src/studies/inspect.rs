@@ -147,29 +147,23 @@ impl Geometry {
         use crate::scenario::scene::{self, PegProfile};
         let s = scenario.spec();
         let shape = scene::peg_shape(&s.peg);
-        let t_flange_peg = homogeneous(&(cell.t_flange_tool * shape.t_tool_centre));
-        let peg = match shape.profile {
+        let (radius, half_length, edge_radius, tip) = match shape.profile {
             PegProfile::Capsule {
                 radius,
                 half_height,
-            } => PegGeometry {
-                radius,
-                half_length: half_height + radius,
-                edge_radius: 0.0,
-                tip: "round",
-                t_flange_peg,
-            },
+            } => (radius, half_height + radius, 0.0, "round"),
             PegProfile::RoundCylinder {
                 radius,
                 half_height,
                 edge_radius,
-            } => PegGeometry {
-                radius,
-                half_length: half_height,
-                edge_radius,
-                tip: "flat",
-                t_flange_peg,
-            },
+            } => (radius, half_height, edge_radius, "flat"),
+        };
+        let peg = PegGeometry {
+            radius,
+            half_length,
+            edge_radius,
+            tip,
+            t_flange_peg: homogeneous(&(cell.t_flange_tool * shape.t_tool_centre)),
         };
         let t_flange_obj = cell.t_flange_obj * scenario.hole().t_obj_hole;
         let block = scene::hole_pieces(&s.peg, &s.hole, s.object.hole_axis.index())
