@@ -38,6 +38,13 @@
 //!   the builds, `-- physics_tick --warm-up-time 1 --measurement-time 2`, medians: free
 //!   28.0 → 28.1 µs, in contact 93.8 → 90.7 µs, every contact 400 → 341 µs. The twin after it
 //!   (medians of 7 chunks): 9.8 / 78–80 µs, 2.9× free, 1.1–1.2× in contact.
+//! - 2026-12-21, vendored patches 0005 (the mass matrix's structure) and 0006 (lazy LU, mat-vec
+//!   by columns), five rounds alternating 0004 / 0005 / 0006, `-- physics_tick --warm-up-time 1
+//!   --measurement-time 2`, medians: free 36.2 / 35.7 / 37.1 µs, in contact 127 / 127 / 136 µs,
+//!   every contact 458 / 489 / 491 µs: all within this day's spread (free 30–48 µs for one
+//!   build), so the paired figure is a whole hole_z run's instructions (`perf stat`, ±0.1 %):
+//!   7.73 / 7.59 / 7.54 G. The twin in the same session: free 38.0 against 12.7 µs (3.0×), in
+//!   contact 128.9 against 91.3 µs (1.41×); both ~1.3× slower than on 2026-12-18.
 
 use cdsim::physics::PhysicsPlant;
 use cdsim::record::{Recorder, RecorderOptions};
@@ -60,16 +67,48 @@ fn plant(run: &Run) -> PhysicsPlant {
     PhysicsPlant::new(&run.scenario, &run.cell, &run.q0).unwrap()
 }
 
+/// hole_z run until the peg presses on the hole's bottom, and the controller's last command.
+fn pressed_world(
+    every_contact: bool,
+) -> (
+    PhysicsPlant,
+    cdsim_controller::CellVector,
+    cdsim_controller::CellVector,
+) {
+    let s = cdsim_suite::load("hole_z");
+    let mut edits = vec![
+        ("task.depth", (s.spec().hole.depth + 0.003).into()),
+        ("task.misalignment_offset", cdsim_suite::array(&[0.0; 2])),
+        ("task.misalignment_tilt", cdsim_suite::array(&[0.0; 2])),
+    ];
+    if every_contact {
+        let all = s.spec().physics.prediction_distance;
+        edits.push(("physics.active_contact_distance", all.into()));
+    }
+    let s = cdsim_suite::edit(&s, &edits);
+    let mut run = Run::new(&s, None).unwrap();
+    let mut p = plant(&run);
+    let mut controller = PaperController::new(&s, None).unwrap();
+    run.execute(&mut p, &mut controller, &mut []);
+    let q = *controller.cds().q_ref();
+    let k = controller.cds().k_joint();
+    (p, q, k)
+}
+
 fn bench(c: &mut Criterion) {
     // The arms holding their start posture, the peg 60 mm out of the hole: no contacts.
-    let run = Run::new(&cdsim_suite::load("hole_z"), None).unwrap();
-    let mut free = plant(&run);
-    let (q0, k0) = (run.q0, run.k_joint0);
+    // Each world is built the first time its bench runs, so a filtered run (`-- physics_tick_free`)
+    // neither waits for nor profiles the others' set-up.
+    let mut free = None;
     let mut reading = ContactReading::default();
     c.bench_function("physics_tick_free", |b| {
+        let (p, q0, k0) = free.get_or_insert_with(|| {
+            let run = Run::new(&cdsim_suite::load("hole_z"), None).unwrap();
+            (plant(&run), run.q0, run.k_joint0)
+        });
         b.iter(|| {
-            free.world.set_impedance(&q0, &k0);
-            free.world.advance(1e-3, &mut reading).unwrap()
+            p.world.set_impedance(q0, k0);
+            p.world.advance(1e-3, &mut reading).unwrap()
         })
     });
 
@@ -80,27 +119,11 @@ fn bench(c: &mut Criterion) {
         ("physics_tick_in_contact", false),
         ("physics_tick_in_contact_every_contact", true),
     ] {
-        let s = cdsim_suite::load("hole_z");
-        let mut edits = vec![
-            ("task.depth", (s.spec().hole.depth + 0.003).into()),
-            ("task.misalignment_offset", cdsim_suite::array(&[0.0; 2])),
-            ("task.misalignment_tilt", cdsim_suite::array(&[0.0; 2])),
-        ];
-        if every_contact {
-            let all = s.spec().physics.prediction_distance;
-            edits.push(("physics.active_contact_distance", all.into()));
-        }
-        let s = cdsim_suite::edit(&s, &edits);
-        let mut run = Run::new(&s, None).unwrap();
-        let mut p = plant(&run);
-        let mut controller = PaperController::new(&s, None).unwrap();
-        run.execute(&mut p, &mut controller, &mut []);
-        let q = *controller.cds().q_ref();
-        let k = controller.cds().k_joint();
-        let mut reading = ContactReading::default();
+        let mut pressed = None;
         c.bench_function(name, |b| {
+            let (p, q, k) = pressed.get_or_insert_with(|| pressed_world(every_contact));
             b.iter(|| {
-                p.world.set_impedance(&q, &k);
+                p.world.set_impedance(q, k);
                 p.world.advance(1e-3, &mut reading).unwrap()
             })
         });
