@@ -46,9 +46,9 @@
 //!   7.73 / 7.59 / 7.54 G. The twin in the same session: free 38.0 against 12.7 µs (3.0×), in
 //!   contact 128.9 against 91.3 µs (1.41×); both ~1.3× slower than on 2026-12-18.
 
+use cdsim::interface::plant::{ContactReading, Plant};
 use cdsim::physics::PhysicsPlant;
 use cdsim::record::{Recorder, RecorderOptions};
-use cdsim::run::plant::{ContactReading, Plant};
 use cdsim::run::{PaperController, Run};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 

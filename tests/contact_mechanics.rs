@@ -10,9 +10,9 @@
 //! presses it on the wall for the rest of the stroke.
 
 use cdsim::Scenario;
-use cdsim::run::observer::TickOutput;
-use cdsim::run::observer::{Observer, Tick};
-use cdsim::run::plant::Sample;
+use cdsim::interface::observer::TickOutput;
+use cdsim::interface::observer::{Observer, Tick};
+use cdsim::interface::plant::Sample;
 use cdsim::scenario::PegTip;
 use cdsim_controller::controller::Mode;
 use nalgebra::Vector3;

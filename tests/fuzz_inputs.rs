@@ -1,7 +1,7 @@
 //! Bad input never panics and never runs unbounded: mutated scenario files and URDFs go through
 //! load, `inspect`, and a short kinematic and physics run (20 ticks). Each case either is refused
 //! with an error or runs; a panic fails the property. `PROPTEST_CASES` sets the count (256 by
-//! default, as in CI; the closing note of issue 11 reports a 10 000-case run).
+//! default, as in CI; `PROPTEST_CASES=10000` for a longer local run).
 
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -2,11 +2,11 @@
 //! bottom with the peg aligned, and a jam when the depth stalls while pushing — in the summary and
 //! as events (the recording logs the same events).
 
+use cdsim::interface::events::{ALIGNED_WITHIN_RAD, EventKind, InsertionEvents};
+use cdsim::interface::observer::Tick;
+use cdsim::interface::observer::TickOutput;
+use cdsim::interface::plant::Sample;
 use cdsim::run::Run;
-use cdsim::run::events::{ALIGNED_WITHIN_RAD, EventKind, InsertionEvents};
-use cdsim::run::observer::Tick;
-use cdsim::run::observer::TickOutput;
-use cdsim::run::plant::Sample;
 use cdsim::scenario::PegTip;
 use cdsim::scenario::scene::TipState;
 use cdsim_controller::controller::Mode;

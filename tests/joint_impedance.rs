@@ -9,7 +9,7 @@
 //! uses); a step of its rest angle overshoots by exp(−πζ/√(1 − ζ²)), so the first overshoot
 //! gives ζ back.
 
-use cdsim::run::observer::TickOutput;
+use cdsim::interface::observer::TickOutput;
 use cdsim::run::{PlantKind, RunJob, Sample, Tick};
 use cdsim_controller::CellVector;
 use cdsim_controller::interface::{Controller, JointCommand, Measurement};
@@ -166,7 +166,7 @@ fn a_bad_command_ends_the_run_naming_the_joint_the_time_and_the_value() {
         .recording(&rrd)
         .execute(&s)
         .unwrap();
-    let e = summary.error.clone().unwrap();
+    let e = summary.stop.error().unwrap();
     assert!(
         matches!(summary.stop, cdsim::run::Stop::Failed { .. }),
         "{:?}",
@@ -209,7 +209,7 @@ fn a_panicking_controller_ends_the_run_and_keeps_the_recording() {
         .recording(&rrd)
         .execute(&cdsim_suite::load("hole_z"))
         .unwrap();
-    let e = summary.error.clone().unwrap();
+    let e = summary.stop.error().unwrap();
     assert!(e.contains("panicked: the controller's own bug"), "{e}");
     assert_eq!(summary.steps, 2);
     assert!(std::fs::metadata(&rrd).unwrap().len() > 0);

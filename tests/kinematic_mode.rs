@@ -1,7 +1,7 @@
-//! Issue 3's closed loop without physics: CDS+CMS beats CMS alone and the paper's 27–30 %, while
+//! The closed loop without physics (the kinematic plant): CDS+CMS beats CMS alone and the paper's 27–30 %, while
 //! the object stays put and the relative pose holds.
 
-use cdsim::run::summary::Summary;
+use cdsim::metrics::summary::Summary;
 use cdsim::run::{PlantKind, RunJob};
 use cdsim_controller::controller::Mode;
 
@@ -10,7 +10,7 @@ fn run(name: &str, mode: Mode) -> Summary {
         .mode(mode)
         .execute(&cdsim_suite::load(name))
         .unwrap();
-    assert!(s.error.is_none(), "{name}: {:?}", s.error);
+    assert!(s.stop.completed(), "{name}: {:?}", s.stop);
     s
 }
 

@@ -1,9 +1,9 @@
 //! The rapier cell against the controller's own model: the same kinematics, gravity compensated,
 //! the stiffness Eq. 3 claims, the contact force the springs predict, and the insertion itself.
 
+use cdsim::interface::plant::ContactReading;
 use cdsim::physics::world::CellWorld;
 use cdsim::run::RunJob;
-use cdsim::run::plant::ContactReading;
 use cdsim::scenario::PegTip;
 use cdsim::studies::probe;
 use nalgebra::Vector3;
@@ -49,13 +49,15 @@ fn gravity_compensated_arms_hold_their_posture() {
     assert!(dq < 1e-5, "sagged by {dq} rad");
 }
 
+/// Measured: 0.11 % (hole_x), 0.06 % (hole_y), 0.09 % (hole_z); the docs say 0.1–0.7 % over
+/// every physics setting of the convergence study, and this holds the shipped ones to 1 %.
 #[test]
-fn probed_stiffness_matches_eq3_within_5_percent() {
+fn probed_stiffness_matches_eq3_within_1_percent() {
     for (name, _) in cdsim_suite::SHIPPED {
         let s = cdsim_suite::load(name);
         let r = probe::probe_stiffness(&s, 0.0, &Default::default()).unwrap();
         assert!(
-            r.relative_error < 0.05,
+            r.relative_error < 0.01,
             "{name}: {:.2} %",
             100.0 * r.relative_error
         );
@@ -101,7 +103,7 @@ fn flat_peg_pressed_on_the_bottom_reads_the_force_the_springs_predict() {
 fn shipped_scenarios_insert_with_bounded_forces_and_the_object_held() {
     for (name, _) in cdsim_suite::SHIPPED {
         let summary = RunJob::default().execute(&cdsim_suite::load(name)).unwrap();
-        assert!(summary.error.is_none(), "{name}: {:?}", summary.error);
+        assert!(summary.stop.completed(), "{name}: {:?}", summary.stop);
         let p = summary.physics.as_ref().unwrap();
         assert!(p.success, "{name}: depth {:.4} m", p.max_insertion_depth_m);
         assert!(

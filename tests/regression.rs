@@ -2,6 +2,7 @@
 //! change caught, bit-identical reruns, and baseline files that cannot be trusted refused.
 
 use cdsim::Error;
+use cdsim::run::Summary;
 use cdsim::studies::baseline;
 use cdsim::studies::baseline::Entry;
 use cdsim_controller::controller::Mode;
@@ -39,26 +40,32 @@ fn hole_z_matches_its_baseline() {
     check_scenario("hole_z");
 }
 
-#[test]
-fn doubled_friction_fails_the_check() {
+/// hole_z's cds_cms baseline, a fresh run of hole_z with `edit` applied, and the metrics of
+/// that run past their tolerance.
+fn check_edited(edit: (&str, toml::Value)) -> (baseline::ModeBaseline, Summary, Vec<String>) {
     let s = cdsim_suite::load("hole_z");
     let base = baseline::load(&baseline::baseline_path(&s.path, "hole_z"), "hole_z").unwrap();
-    let friction = s.spec().physics.friction;
-    let s = cdsim_suite::edit(&s, &[("physics.friction", (2.0 * friction).into())]);
+    let s = cdsim_suite::edit(&s, &[edit]);
     let now = baseline::run_physics(&s, Mode::CdsCms).unwrap();
-    let rows = baseline::compare(&CDS_CMS, &base.modes[&CDS_CMS], &now);
-    let failed: Vec<_> = rows
-        .iter()
+    let failed = baseline::compare(&CDS_CMS, &base.modes[&CDS_CMS], &now)
+        .into_iter()
         .filter(|r| !r.pass)
-        .map(|r| r.metric.as_str())
+        .map(|r| r.metric)
         .collect();
+    (base.modes[&CDS_CMS].clone(), now, failed)
+}
+
+#[test]
+fn doubled_friction_fails_the_check() {
+    let friction = cdsim_suite::load("hole_z").spec().physics.friction;
+    let (base, now, failed) = check_edited(("physics.friction", (2.0 * friction).into()));
     assert!(
-        failed.contains(&"peak_axial_force_n"),
+        failed.iter().any(|m| m == "peak_axial_force_n"),
         "the check missed friction ×2: {failed:?}"
     );
     // The insertion's work is mostly wall friction, ∫ μ N d(depth): doubling μ about doubles it
     // (measured 3.0 → 5.9 mJ), and it is bounded by the peak axial force times the stroke.
-    let base_work = base.modes[&CDS_CMS].metrics["insertion_work_j"].value;
+    let base_work = base.metrics["insertion_work_j"].value;
     let p = now.physics.as_ref().unwrap();
     let ratio = p.insertion_work_j / base_work;
     assert!(
@@ -69,6 +76,18 @@ fn doubled_friction_fails_the_check() {
         p.insertion_work_j > 0.0
             && p.insertion_work_j <= p.peak_axial_force_n * p.max_insertion_depth_m,
         "{p:?}"
+    );
+}
+
+#[test]
+fn halved_clearance_fails_the_check() {
+    let clearance = cdsim_suite::load("hole_z").spec().hole.clearance;
+    let (_, _, failed) = check_edited(("hole.clearance", (0.5 * clearance).into()));
+    // 0.2 mm instead of 0.4 mm: the peg stalls in the bore (measured at 36.3 of 40 mm).
+    let has = |m: &str| failed.iter().any(|f| f == m);
+    assert!(
+        has("success") && has("contact_impulse_ns"),
+        "the check missed a halved clearance: {failed:?}"
     );
 }
 
@@ -191,6 +210,18 @@ fn baselines_that_compare_nothing_or_pass_anything_are_refused() {
         let e = baseline::load(&p, "x.toml").unwrap_err();
         assert!(e.to_string().contains("malformed baseline"), "{what}: {e}");
     }
+    // A misspelt mode of the paper's controller is refused by name, not read as a controller
+    // kind of its own.
+    let mut v = shipped.clone();
+    let m = v["modes"]["cms_only"].clone();
+    v["modes"]["cms_onyl"] = m;
+    let p = dir.path().join("misspelt.json");
+    std::fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
+    let e = baseline::load(&p, "x.toml").unwrap_err().to_string();
+    assert!(
+        e.contains("modes.cms_onyl") && e.contains("cds_cms, cms_only, fixed"),
+        "{e}"
+    );
     // The shipped one is fine.
     let p = dir.path().join("ok.json");
     std::fs::write(&p, serde_json::to_string(&shipped).unwrap()).unwrap();
@@ -224,7 +255,8 @@ fn a_20_percent_change_of_any_pinned_metric_fails_the_check() {
                         .as_f64()
                         .unwrap_or_else(|| panic!("{metric} not in the summary"));
                     *slot = serde_json::json!(x * factor);
-                    let changed: cdsim::run::summary::Summary = serde_json::from_value(v).unwrap();
+                    let changed: cdsim::metrics::summary::Summary =
+                        serde_json::from_value(v).unwrap();
                     let failed: Vec<String> = baseline::compare(mode, entry, &changed)
                         .into_iter()
                         .filter(|r| !r.pass)

@@ -8,9 +8,9 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use cdsim::Scenario;
+use cdsim::interface::plant::ContactReading;
 use cdsim::physics::PhysicsPlant;
 use cdsim::run::Run;
-use cdsim::run::plant::ContactReading;
 use cdsim::run::{PlantKind, RunJob};
 use cdsim::studies::inspect::{InspectReport, Overrides};
 use serde_json::Value;
@@ -228,7 +228,7 @@ fn scenario(dir: &Path, tag: &str, settings: &[(&str, &str)]) -> cdsim::Result<S
 }
 
 /// A summary as JSON without what differs between identical runs (wall time) or names the file.
-fn summary_json(s: &cdsim::run::summary::Summary) -> Value {
+fn summary_json(s: &cdsim::metrics::summary::Summary) -> Value {
     let mut v = serde_json::to_value(s).unwrap();
     v.as_object_mut().unwrap().remove("timing");
     v

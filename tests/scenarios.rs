@@ -1,4 +1,4 @@
-//! The shipped scenarios describe the cell the issues ask for: bases facing 1.1 m apart, the hole
+//! The shipped scenarios describe the paper's cell: bases facing 1.1 m apart, the hole
 //! mouth 0.65 m up between them, the peg tip on the hole axis 20 mm out, pointing in.
 
 use cdsim_controller::stiffness::cartesian_stiffness;

@@ -1,8 +1,7 @@
 //! Sweep expansion, sharding and merge, as properties over generated sweeps (grids, draws,
 //! variants, shards) and shard logs (shuffled, partly finished, with a duplicated, renumbered or
 //! out-of-range record). No physics runs: a record is the expansion's parameters and a marker.
-//! `PROPTEST_CASES` sets the count (256 by default, as in CI; the closing note of issue 20
-//! reports the local run).
+//! `PROPTEST_CASES` sets the count (256 by default, as in CI; raise it for a longer local run).
 //!
 //! The invariants: the count is variants × grid points × samples; every case is a pure function
 //! of its index (the grid in mixed radix with the last path fastest, draw `j` the same for every

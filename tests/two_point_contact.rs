@@ -39,9 +39,9 @@
 //! carries a load on or beyond the line.
 
 use cdsim::Scenario;
-use cdsim::run::observer::Tick;
-use cdsim::run::observer::TickOutput;
-use cdsim::run::plant::Sample;
+use cdsim::interface::observer::Tick;
+use cdsim::interface::observer::TickOutput;
+use cdsim::interface::plant::Sample;
 use cdsim::scenario::PegTip;
 use cdsim_controller::controller::Mode;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -277,11 +277,11 @@ mod rig {
         RigidBodyHandle,
     };
 
+    use cdsim::interface::plant::ContactPoint;
     use cdsim::physics::sensor;
     use cdsim::physics::shapes::{hole_colliders, peg_collider};
     use cdsim::physics::units::Units;
     use cdsim::physics::world::empty_world;
-    use cdsim::run::plant::ContactPoint;
     use cdsim::scenario::Scenario;
 
     /// The rig: a fixed block and a free peg.

@@ -74,3 +74,12 @@ fn the_vendored_tree_is_the_pristine_package_plus_the_series() {
     let listed = std::fs::read_to_string(&sums).unwrap().lines().count();
     assert_eq!(present.len(), listed, "files beside the pristine ones");
 }
+
+/// The series keeps rapier's API: a multibody is still `Send + Sync` (its lazily built inverse
+/// and LU are `OnceLock`s with `std`), which a `core::cell::OnceCell` would break.
+#[test]
+fn a_multibody_stays_send_and_sync() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<rapier3d::dynamics::Multibody>();
+    send_sync::<rapier3d::dynamics::MultibodyJointSet>();
+}

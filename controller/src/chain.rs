@@ -107,33 +107,7 @@ impl SerialChain {
                 });
             }
         }
-        // Walk from the tip up to the base through each link's parent joint.
-        let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
-            .joints
-            .iter()
-            .map(|j| (j.child.link.as_str(), j))
-            .collect();
-        let mut path = Vec::new();
-        let mut link = tip_link;
-        while link != base_link {
-            let Some(joint) = parent_joint.get(link) else {
-                return Err(Error::NoChain {
-                    path: source,
-                    base: base_link.to_owned(),
-                    tip: tip_link.to_owned(),
-                });
-            };
-            path.push(*joint);
-            link = joint.parent.link.as_str();
-            if path.len() > robot.joints.len() {
-                return Err(Error::NoChain {
-                    path: source,
-                    base: base_link.to_owned(),
-                    tip: tip_link.to_owned(),
-                });
-            }
-        }
-        path.reverse();
+        let path = joint_path(robot, &source, base_link, tip_link)?;
 
         let mut joints = Vec::with_capacity(ARM_DOF);
         let mut links = vec![ChainLink {
@@ -155,38 +129,7 @@ impl SerialChain {
                     pending *= origin;
                 }
                 JointType::Revolute | JointType::Continuous => {
-                    let axis = Vector3::from(joint.axis.xyz.0);
-                    if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
-                        return Err(bad(format!("axis {axis:?} is not a direction")));
-                    }
-                    let limits = if joint.joint_type == JointType::Continuous {
-                        JointLimits {
-                            lower: f64::NEG_INFINITY,
-                            upper: f64::INFINITY,
-                            velocity: joint.limit.velocity,
-                            effort: joint.limit.effort,
-                        }
-                    } else {
-                        JointLimits {
-                            lower: joint.limit.lower,
-                            upper: joint.limit.upper,
-                            velocity: joint.limit.velocity,
-                            effort: joint.limit.effort,
-                        }
-                    };
-                    if limits.lower.is_nan() || limits.upper.is_nan() || limits.lower > limits.upper
-                    {
-                        return Err(bad(format!(
-                            "position limits [{}, {}] are not an interval",
-                            limits.lower, limits.upper
-                        )));
-                    }
-                    if !(limits.velocity > 0.0 && limits.velocity.is_finite()) {
-                        return Err(bad(format!(
-                            "velocity limit {} must be finite and > 0",
-                            limits.velocity
-                        )));
-                    }
+                    let (axis, limits) = revolute_axis_and_limits(joint).map_err(bad)?;
                     joints.push(RevoluteJoint {
                         name: joint.name.clone(),
                         origin: pending * origin,
@@ -274,4 +217,75 @@ fn pose_to_isometry(pose: &urdf_rs::Pose) -> Result<Isometry3<f64>, String> {
         Translation3::new(x, y, z),
         UnitQuaternion::from_euler_angles(r, p, yaw),
     ))
+}
+
+/// The joints from `base_link` to `tip_link`, base first: the tip's parent joint, its parent
+/// link's, and so on up.
+fn joint_path<'r>(
+    robot: &'r Robot,
+    source: &Path,
+    base_link: &str,
+    tip_link: &str,
+) -> Result<Vec<&'r urdf_rs::Joint>> {
+    let no_chain = || Error::NoChain {
+        path: source.to_owned(),
+        base: base_link.to_owned(),
+        tip: tip_link.to_owned(),
+    };
+    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j))
+        .collect();
+    let mut path = Vec::new();
+    let mut link = tip_link;
+    while link != base_link {
+        let joint = parent_joint.get(link).ok_or_else(no_chain)?;
+        path.push(*joint);
+        link = joint.parent.link.as_str();
+        if path.len() > robot.joints.len() {
+            return Err(no_chain());
+        }
+    }
+    path.reverse();
+    Ok(path)
+}
+
+/// A revolute or continuous joint's axis and limits, refused when the axis is no direction or
+/// the limits are no interval with a positive finite velocity.
+fn revolute_axis_and_limits(
+    joint: &urdf_rs::Joint,
+) -> std::result::Result<(Vector3<f64>, JointLimits), String> {
+    let axis = Vector3::from(joint.axis.xyz.0);
+    if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
+        return Err(format!("axis {axis:?} is not a direction"));
+    }
+    let limits = if joint.joint_type == JointType::Continuous {
+        JointLimits {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            velocity: joint.limit.velocity,
+            effort: joint.limit.effort,
+        }
+    } else {
+        JointLimits {
+            lower: joint.limit.lower,
+            upper: joint.limit.upper,
+            velocity: joint.limit.velocity,
+            effort: joint.limit.effort,
+        }
+    };
+    if limits.lower.is_nan() || limits.upper.is_nan() || limits.lower > limits.upper {
+        return Err(format!(
+            "position limits [{}, {}] are not an interval",
+            limits.lower, limits.upper
+        ));
+    }
+    if !(limits.velocity > 0.0 && limits.velocity.is_finite()) {
+        return Err(format!(
+            "velocity limit {} must be finite and > 0",
+            limits.velocity
+        ));
+    }
+    Ok((axis, limits))
 }

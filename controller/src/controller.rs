@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::cds::{self, NULL_DIM, Y_DIM};
 use crate::cms::CmsProfile;
 use crate::dual_arm::RelativeJacobianRate;
+use crate::interface::{Diagnostics, TaskPriorityDiagnostics};
 use crate::limits::{self, JointBounds};
 use crate::stiffness::symvec::sym_vec;
 use crate::stiffness::{cartesian_stiffness, stiffness_error};
@@ -223,37 +224,6 @@ pub struct ControlInput {
     pub k_desired_rate: Matrix6,
 }
 
-/// Diagnostics of one tick.
-#[derive(Clone, Copy, Debug)]
-pub struct Diagnostics {
-    /// K_c (Eq. 3) at the reference configuration, before this tick's update.
-    pub k_c: Matrix6,
-    /// e_K = ‖K_c − K_cd‖_F/‖K_cd‖_F.
-    pub e_k: f64,
-    /// e_s = vec(K_cd − K_c) (√2-weighted off-diagonals).
-    pub e_s: SymVec,
-    /// Numerical rank of [J₁; J_R] (9 = both tasks feasible).
-    pub task_rank: usize,
-    /// Condition number of the task directions of [J₁; J_R].
-    pub task_condition: f64,
-    /// Condition number of the (normalised) J_y used by Eq. 10.
-    pub stiffness_condition: f64,
-    /// Object position error (world, m).
-    pub object_error: Vector3<f64>,
-    /// Relative pose error `[m; rad]` of the reference configuration, Σ_obj.
-    pub relative_error: Vector6,
-    /// Relative pose error of the measured configuration (what the springs realise).
-    pub measured_relative_error: Vector6,
-    /// Fraction (0–1) of the null-space step kept after the speed and position limits.
-    pub null_scale: f64,
-    /// Factor applied to the task velocity when it alone exceeded the speed cap (1 = none).
-    pub task_scale: f64,
-    /// A position limit shaped this tick (avoidance push or step cut).
-    pub limit_active: bool,
-    /// A common mode stiffness sat on a bound.
-    pub cms_saturated: bool,
-}
-
 /// The controller's commands for one tick.
 #[derive(Clone, Copy, Debug)]
 pub struct ControlOutput {
@@ -399,55 +369,7 @@ impl CdsController {
         let tasks = prioritized_velocity(&state, &r1_dot, &r2_dot, cfg.task_damping);
 
         // Third task: the stiffness update in the null space of both tasks (Eq. 9–10).
-        let mut ydot = nalgebra::SVector::<f64, Y_DIM>::zeros();
-        let mut stiffness_condition = f64::NAN;
-        if cfg.mode != Mode::Fixed {
-            let mut active = [true; Y_DIM];
-            if cfg.mode == Mode::CmsOnly {
-                active[..NULL_DIM].fill(false);
-            }
-            let rates = RelativeJacobianRate::new(&state);
-            let scales = [self.cms.scales_of(0), self.cms.scales_of(1)];
-            let j_y = cds::stiffness_jacobian(
-                &k_c,
-                &state.j_rel,
-                |n| rates.along(n),
-                &k_joint,
-                &tasks.null_basis,
-                [&scales[0], &scales[1]],
-                &active,
-            );
-            let rhs = cds::stiffness_update_target(
-                &input.k_desired_rate,
-                &k_c,
-                &state.j_rel,
-                &rates.along(&tasks.qdot),
-                &k_joint,
-                &e_s,
-                cfg.k_ps,
-            );
-            // The posture term: γ̇* = Nᵀ (q_rest − q) / (1 s), held with weight w in Eq. 10's
-            // least squares.
-            let mut target = nalgebra::SVector::<f64, Y_DIM>::zeros();
-            if cfg.mode == Mode::CdsCms && cfg.posture_weight > 0.0 {
-                let back = tasks.null_basis.transpose() * (self.q_rest - self.q_ref);
-                target.fixed_rows_mut::<NULL_DIM>(0).copy_from(&back);
-            }
-            let (y, cond) = cds::stiffness_update_with_prior(
-                &j_y,
-                &rhs,
-                &active,
-                cfg.stiffness_damping,
-                if cfg.mode == Mode::CdsCms {
-                    cfg.posture_weight
-                } else {
-                    0.0
-                },
-                &target,
-            );
-            ydot = y;
-            stiffness_condition = cond;
-        }
+        let (ydot, stiffness_condition) = self.stiffness_step(input, &state, &tasks, &k_c, &e_s);
         let gamma_dot = ydot.fixed_rows::<NULL_DIM>(0).into_owned();
         let mut null_qdot = tasks.null_basis * gamma_dot;
 
@@ -468,15 +390,7 @@ impl CdsController {
         self.q_ref += qdot * dt;
         self.limits.clamp(&mut self.q_ref);
 
-        let mut cms_saturated = false;
-        if cfg.mode != Mode::Fixed {
-            for arm in 0..2 {
-                let k = self.k_cms[arm] + ydot[NULL_DIM + arm] * s * dt;
-                let clamped = self.cms.clamp(k);
-                cms_saturated |= clamped != k;
-                self.k_cms[arm] = clamped;
-            }
-        }
+        let cms_saturated = self.cms_step(&ydot, s, dt);
 
         // Forward kinematics only: the measured pose needs no Jacobians.
         let (obj, tool) = self.cell.frames(&input.q_measured);
@@ -491,17 +405,94 @@ impl CdsController {
                 k_c,
                 e_k,
                 e_s,
-                task_rank: tasks.rank,
-                task_condition: tasks.condition,
-                stiffness_condition,
                 object_error,
                 relative_error,
                 measured_relative_error,
-                null_scale: s,
-                task_scale,
-                limit_active,
-                cms_saturated,
+                task_priority: Some(TaskPriorityDiagnostics {
+                    task_rank: tasks.rank,
+                    task_condition: tasks.condition,
+                    stiffness_condition,
+                    null_scale: s,
+                    task_scale,
+                    limit_active,
+                    cms_saturated,
+                }),
             },
         })
+    }
+
+    /// The third task's ẏ = [γ̇; k̇_cms] of Eq. 10 (zero in `fixed` mode) and the condition number
+    /// of its J_y (NaN in `fixed` mode).
+    fn stiffness_step(
+        &self,
+        input: &ControlInput,
+        state: &DualArmState,
+        tasks: &task_priority::TaskSolution,
+        k_c: &Matrix6,
+        e_s: &SymVec,
+    ) -> (nalgebra::SVector<f64, Y_DIM>, f64) {
+        let cfg = &self.config;
+        if cfg.mode == Mode::Fixed {
+            return (nalgebra::SVector::<f64, Y_DIM>::zeros(), f64::NAN);
+        }
+        let k_joint = self.k_joint();
+        let mut active = [true; Y_DIM];
+        if cfg.mode == Mode::CmsOnly {
+            active[..NULL_DIM].fill(false);
+        }
+        let rates = RelativeJacobianRate::new(state);
+        let scales = [self.cms.scales_of(0), self.cms.scales_of(1)];
+        let j_y = cds::stiffness_jacobian(
+            k_c,
+            &state.j_rel,
+            |n| rates.along(n),
+            &k_joint,
+            &tasks.null_basis,
+            [&scales[0], &scales[1]],
+            &active,
+        );
+        let rhs = cds::stiffness_update_target(
+            &input.k_desired_rate,
+            k_c,
+            &state.j_rel,
+            &rates.along(&tasks.qdot),
+            &k_joint,
+            e_s,
+            cfg.k_ps,
+        );
+        // The posture term: γ̇* = Nᵀ (q_rest − q) / (1 s), held with weight w in Eq. 10's
+        // least squares.
+        let mut target = nalgebra::SVector::<f64, Y_DIM>::zeros();
+        if cfg.mode == Mode::CdsCms && cfg.posture_weight > 0.0 {
+            let back = tasks.null_basis.transpose() * (self.q_rest - self.q_ref);
+            target.fixed_rows_mut::<NULL_DIM>(0).copy_from(&back);
+        }
+        cds::stiffness_update_with_prior(
+            &j_y,
+            &rhs,
+            &active,
+            cfg.stiffness_damping,
+            if cfg.mode == Mode::CdsCms {
+                cfg.posture_weight
+            } else {
+                0.0
+            },
+            &target,
+        )
+    }
+
+    /// Integrates k̇_cms of `ydot`, cut to the null-space `share`, over `dt` within the profile's
+    /// bounds (Eq. 8); whether a bound held it.
+    fn cms_step(&mut self, ydot: &nalgebra::SVector<f64, Y_DIM>, share: f64, dt: f64) -> bool {
+        let mut saturated = false;
+        if self.config.mode != Mode::Fixed {
+            for arm in 0..2 {
+                let k = self.k_cms[arm] + ydot[NULL_DIM + arm] * share * dt;
+                let clamped = self.cms.clamp(k);
+                saturated |= clamped != k;
+                self.k_cms[arm] = clamped;
+            }
+        }
+        saturated
     }
 }

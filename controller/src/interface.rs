@@ -3,8 +3,9 @@
 //! as KUKA's FRI joint impedance mode takes them) and the [`Controller`] trait that the testbed's
 //! loop, or a real robot's, drives. Nothing here knows of a simulator.
 
-use crate::controller::Diagnostics;
-use crate::{CELL_DOF, CellVector, Error, Result, Vector6};
+use nalgebra::Vector3;
+
+use crate::{CELL_DOF, CellVector, Error, Matrix6, Result, SymVec, Vector6};
 
 /// What a joint-impedance robot's controller gets each tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,6 +35,47 @@ pub struct JointCommand {
     pub damping_ratio: Option<CellVector>,
     /// Feed-forward joint torque (N·m), on top of gravity compensation.
     pub tau_ff: CellVector,
+}
+
+/// What any controller may report of its last tick: the stiffness its command realises (Eq. 3)
+/// against K_des, and its task errors. A controller that reports none is assessed by the testbed
+/// the same way from its command and the measurement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Diagnostics {
+    /// K_c (Eq. 3) in Σ_obj, at the configuration the command was computed for.
+    pub k_c: Matrix6,
+    /// e_K = ‖K_c − K_des‖_F/‖K_des‖_F.
+    pub e_k: f64,
+    /// e_s = vec(K_des − K_c) (√2-weighted off-diagonals).
+    pub e_s: SymVec,
+    /// Object position error (world, m).
+    pub object_error: Vector3<f64>,
+    /// Relative pose error `[m; rad]` of the configuration the command was computed for, Σ_obj.
+    pub relative_error: Vector6,
+    /// Relative pose error of the measured configuration (what the springs realise), Σ_obj.
+    pub measured_relative_error: Vector6,
+    /// What only a task-priority controller knows (the paper's, Eq. 10–12); `None` for a
+    /// controller that has no such state, and then absent from the summary and the recording.
+    pub task_priority: Option<TaskPriorityDiagnostics>,
+}
+
+/// The state of a task-priority controller's last tick (Eq. 10–12 and footnote 4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskPriorityDiagnostics {
+    /// Numerical rank of [J₁; J_R] (9 = both tasks feasible).
+    pub task_rank: usize,
+    /// Condition number of the task directions of [J₁; J_R].
+    pub task_condition: f64,
+    /// Condition number of the (normalised) J_y of Eq. 10; NaN in `fixed` mode, which has none.
+    pub stiffness_condition: f64,
+    /// Fraction (0–1) of the null-space step kept after the speed and position limits.
+    pub null_scale: f64,
+    /// Factor applied to the task velocity when it alone exceeded the speed cap (1 = none).
+    pub task_scale: f64,
+    /// A position limit shaped this tick (avoidance push or step cut).
+    pub limit_active: bool,
+    /// A common mode stiffness sat on a bound.
+    pub cms_saturated: bool,
 }
 
 /// The largest damping ratio a command may ask for.

@@ -19,8 +19,8 @@
 use nalgebra::{Translation3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{CdsController, ControlInput, ControlOutput, Diagnostics, RelativeTarget};
-use crate::interface::{Controller, JointCommand, Measurement};
+use crate::controller::{CdsController, ControlInput, ControlOutput, RelativeTarget};
+use crate::interface::{Controller, Diagnostics, JointCommand, Measurement};
 use crate::{Error, Matrix6, Result, Vector6};
 
 /// `[controller.spiral_search]`: the search's thresholds (SI units).

@@ -6,31 +6,60 @@ homogeneous transforms of the object frame Σ_obj and the tool (peg tip) frame �
 a wrench is ``[force; torque]`` in the F/T sensor's frame; joints are ordered arm A (the object)
 then arm B (the peg), 7 each.
 
+The shipped scenarios come with the package, from any folder:
+
 >>> import cdsim
->>> summary = cdsim.run("assets/scenarios/hole_z.toml")              # doctest: +SKIP
->>> with cdsim.Sim("assets/scenarios/hole_z.toml") as sim:             # doctest: +SKIP
+>>> hole_z = cdsim.scenario_path("hole_z")                                # doctest: +SKIP
+>>> summary = cdsim.run(hole_z)                                          # doctest: +SKIP
+>>> with cdsim.Sim(hole_z) as sim:                                       # doctest: +SKIP
 ...     obs = sim.reset()
-...     controller = cdsim.PaperController("assets/scenarios/hole_z.toml")
+...     controller = cdsim.PaperController(hole_z)
 ...     while not obs["done"]:
 ...         obs = sim.step(controller.tick(obs))
+
+Errors are :class:`cdsim.Error` subclasses (:mod:`cdsim.errors`), each also the ``ValueError`` or
+``RuntimeError`` it was before; the shapes of observations, commands and summaries are
+:mod:`cdsim.types`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import tempfile
 from os import PathLike, fspath
+from pathlib import Path as _FsPath
 from typing import Any, Callable, Mapping, Optional, Union
 
 import numpy as np
 
 from . import _native
+from .errors import (
+    CommandError,
+    Error,
+    OutputError,
+    RunStopped,
+    ScenarioError,
+    StateError,
+)
+from .types import Command, Mode, Observation, Plant, Summary
 
 __all__ = [
     "run",
     "Sim",
     "PaperController",
+    "scenario_path",
+    "scenarios",
+    "assets_dir",
     "read_recording",
     "read_results",
+    "Error",
+    "ScenarioError",
+    "CommandError",
+    "StateError",
+    "RunStopped",
+    "OutputError",
     "JOINTS",
     "VERSION",
 ]
@@ -41,38 +70,52 @@ JOINTS = 14
 VERSION: str = _native.VERSION
 
 Path = Union[str, "PathLike[str]"]
-Obs = dict
-Command = Mapping[str, Any]
+Obs = Observation
 
-# The packed layouts of the native module, as offsets (checked against it at import).
-_OBS = {name: (start, n) for name, start, n in _native.OBS_LAYOUT}
-_CMD = {name: (start, n) for name, start, n in _native.CMD_LAYOUT}
-assert _OBS["q"] == (1, 14) and _OBS["wrench"] == (61, 6) and _OBS["jammed"] == (74, 1)
-assert _CMD["k_joint"] == (28, 14) and _CMD["damping"] == (57, 14) and _native.CMD_LEN == 71
+
+def _slices(layout: list, length: int, what: str) -> dict:
+    """Name → slice of the native module's layout table (the one table, written in Rust), checked
+    to tile the buffer: a mismatch is an error at import, not a silently wrong view."""
+    out, end = {}, 0
+    for name, start, n in layout:
+        if start != end:
+            raise ImportError(f"cdsim._native {what} layout: {name} at {start}, expected {end}")
+        out[name] = slice(start, start + n)
+        end = start + n
+    if end != length:
+        raise ImportError(f"cdsim._native {what} layout: {end} values, expected {length}")
+    return out
+
+
+_OBS = _slices(_native.OBS_LAYOUT, _native.OBS_LEN, "observation")
+_CMD = _slices(_native.CMD_LAYOUT, _native.CMD_LEN, "command")
+#: The observation's scalars (one value each): read as Python numbers, the flags as bools.
+_OBS_SCALARS = tuple(n for n, sl in _OBS.items() if sl.stop - sl.start == 1)
+_OBS_FLAGS = ("in_contact", "inserted", "jammed")
+_OBS_POSES = ("T_world_obj", "T_world_tool")
+_CMD_VECTORS = ("q_cmd", "qdot_cmd", "k_joint", "tau_ff", "damping")
+_CMD_OPTIONAL = ("qdot_cmd", "tau_ff", "damping")
+_HAS_DAMPING = _CMD["has_damping"].start
 
 
 def _obs(raw: bytes, done: bool) -> Obs:
     """The observation dict of a packed buffer: one copy, then views into it (so that a
     controller given this dict back reads it without packing it again)."""
     v = np.frombuffer(raw, dtype=np.float64).copy()
+    if v.shape != (_native.OBS_LEN,):
+        raise Error(f"observation: {v.size} values, expected {_native.OBS_LEN}")
     x = v.tolist()  # the scalars as Python floats, in one call
-    return {
-        "t": x[0],
-        "q": v[1:15],
-        "qdot": v[15:29],
-        "T_world_obj": v[29:45].reshape(4, 4),
-        "T_world_tool": v[45:61].reshape(4, 4),
-        "wrench": None if x[61] != x[61] else v[61:67],  # NaN: no F/T sensor (kinematic plant)
-        "depth": x[67],
-        "lateral": x[68],
-        "tilt": x[69],
-        "force_axial": x[70],
-        "force_lateral": x[71],
-        "in_contact": x[72] != 0.0,
-        "inserted": x[73] != 0.0,
-        "jammed": x[74] != 0.0,
-        "done": done,
-    }
+    obs: dict = {name: x[_OBS[name].start] for name in _OBS_SCALARS}
+    for name in _OBS_FLAGS:
+        obs[name] = obs[name] != 0.0
+    for name in ("q", "qdot", "wrench"):
+        obs[name] = v[_OBS[name]]
+    for name in _OBS_POSES:
+        obs[name] = v[_OBS[name]].reshape(4, 4)
+    if np.isnan(obs["wrench"][0]):
+        obs["wrench"] = None  # no F/T sensor (the kinematic plant)
+    obs["done"] = done
+    return obs  # type: ignore[return-value]
 
 
 def _pack_obs(obs: Obs) -> bytes:
@@ -86,37 +129,33 @@ def _pack_obs(obs: Obs) -> bytes:
         and buf.shape == (_native.OBS_LEN,)
         and obs["qdot"].base is buf
         and (w is None or getattr(w, "base", None) is buf)
-        and obs["t"] == buf[0]
+        and obs["t"] == buf[_OBS["t"].start]
     ):
         return buf.tobytes()
     v = np.zeros(_native.OBS_LEN)
-    v[0] = float(obs["t"])
-    for key, (start, n) in (("q", (1, 14)), ("qdot", (15, 14))):
+    v[_OBS["t"]] = float(obs["t"])
+    for key in ("q", "qdot", "wrench"):
+        sl = _OBS[key]
+        if key == "wrench" and w is None:
+            v[sl] = np.nan
+            continue
         x = np.asarray(obs[key], dtype=np.float64)
-        if x.shape != (n,):
-            raise ValueError(f"obs[{key!r}]: shape {x.shape}, expected ({n},)")
-        v[start : start + n] = x
-    if w is None:
-        v[61:67] = np.nan
-    else:
-        x = np.asarray(w, dtype=np.float64)
-        if x.shape != (6,):
-            raise ValueError(f"obs['wrench']: shape {x.shape}, expected (6,)")
-        v[61:67] = x
+        if x.shape != (sl.stop - sl.start,):
+            raise CommandError(f"obs[{key!r}]: shape {x.shape}, expected ({sl.stop - sl.start},)")
+        v[sl] = x
     return v.tobytes()
 
 
-_COMMAND_KEYS = {"q_cmd", "qdot_cmd", "k_joint", "tau_ff", "damping", "diagnostics", "e_K", "K_c", "k_cms"}
-_VECTORS = (("q_cmd", 0, False), ("qdot_cmd", 14, True), ("k_joint", 28, False), ("tau_ff", 42, True))
+_COMMAND_KEYS = set(_CMD_VECTORS) | {"diagnostics", "e_K", "K_c", "k_cms"}
 
 
 def _pack_command(command: Command) -> bytes:
     """A command dict (``q_cmd``, ``k_joint``; optional ``qdot_cmd``, ``damping``, ``tau_ff``) in
     its packed form. Shapes are checked here, values (NaN, a negative stiffness, a torque past
     the effort limit, a damping ratio outside [0, 2]) on the Rust side, which names the key, the
-    joint and the value; either raises ``ValueError``."""
+    joint and the value; either raises :class:`CommandError` (a ``ValueError``)."""
     if type(command) is not dict and not isinstance(command, Mapping):
-        raise ValueError(f"a command is a dict of arrays, got {type(command).__name__}")
+        raise CommandError(f"a command is a dict of arrays, got {type(command).__name__}")
     q = command.get("q_cmd")
     buf = getattr(q, "base", None)
     damping = command.get("damping")
@@ -129,27 +168,27 @@ def _pack_command(command: Command) -> bytes:
         and getattr(command.get("tau_ff"), "base", None) is buf
         and (damping is None or getattr(damping, "base", None) is buf)
     ):
-        if damping is None and buf[56] != 0.0:
+        if damping is None and buf[_HAS_DAMPING] != 0.0:
             buf = buf.copy()
-            buf[56] = 0.0
+            buf[_HAS_DAMPING] = 0.0
         return buf.tobytes()
     unknown = set(command) - _COMMAND_KEYS
     if unknown:
-        raise ValueError(f"command: unknown key(s) {sorted(unknown)}")
+        raise CommandError(f"command: unknown key(s) {sorted(unknown)}")
     buf = np.zeros(_native.CMD_LEN)
-    for key, start, optional in _VECTORS + (("damping", 57, True),):
+    for key in _CMD_VECTORS:
         x = command.get(key)
         if x is None:
-            if optional:
+            if key in _CMD_OPTIONAL:
                 continue
-            raise ValueError(f"command[{key!r}] is missing: give {JOINTS} values")
+            raise CommandError(f"command[{key!r}] is missing: give {JOINTS} values")
         x = np.asarray(x, dtype=np.float64)
-        if x.shape == () and optional:
+        if x.shape == () and key in _CMD_OPTIONAL:
             x = np.full(JOINTS, float(x))
         if x.shape != (JOINTS,):
-            raise ValueError(f"command[{key!r}]: shape {x.shape}, expected ({JOINTS},)")
-        buf[start : start + JOINTS] = x
-    buf[56] = 0.0 if damping is None else 1.0
+            raise CommandError(f"command[{key!r}]: shape {x.shape}, expected ({JOINTS},)")
+        buf[_CMD[key]] = x
+    buf[_HAS_DAMPING] = 0.0 if damping is None else 1.0
     return buf.tobytes()
 
 
@@ -157,7 +196,7 @@ def _overrides(overrides: Optional[Mapping[str, Any]]) -> Optional[str]:
     if overrides is None:
         return None
     if not isinstance(overrides, Mapping):
-        raise ValueError("overrides: a dict of dotted path → value, e.g. {'physics.friction': 0.8}")
+        raise ScenarioError("overrides: a dict of dotted path → value, e.g. {'physics.friction': 0.8}")
 
     def plain(v: Any) -> Any:
         if isinstance(v, np.ndarray):
@@ -175,25 +214,74 @@ def _path(p: Optional[Path]) -> Optional[str]:
     return None if p is None else fspath(p)
 
 
+def _with_summary(e: BaseException) -> BaseException:
+    """An exception from the native side with its ``summary`` JSON turned into a dict."""
+    if isinstance(getattr(e, "summary", None), str):
+        e.summary = json.loads(e.summary)  # type: ignore[attr-defined]
+    return e
+
+
+def assets_dir() -> _FsPath:
+    """The folder holding the shipped scenarios, their URDF and their baselines as the package
+    carries them (``scenarios/``, ``urdf/``, ``baselines/``: the layout of the repository's
+    ``assets/``). They are compiled into the native module and written out here once per
+    version and content (``$CDSIM_ASSETS``, else the user's cache folder); nothing is fetched."""
+    digest = hashlib.sha256()
+    for name, text in _native.ASSETS:
+        digest.update(name.encode() + b"\0" + text.encode() + b"\0")
+    root = os.environ.get("CDSIM_ASSETS") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "cdsim"
+    )
+    folder = _FsPath(root) / f"assets-{VERSION.replace('/', '_').replace(' ', '_')}-{digest.hexdigest()[:12]}"
+    if not folder.is_dir():
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        # Written beside and renamed into place: a second process sees all of it or none.
+        tmp = _FsPath(tempfile.mkdtemp(dir=folder.parent, prefix=".assets-"))
+        for name, text in _native.ASSETS:
+            (tmp / name).parent.mkdir(parents=True, exist_ok=True)
+            (tmp / name).write_text(text, encoding="utf-8")
+        try:
+            os.rename(tmp, folder)
+        except OSError:
+            if not folder.is_dir():
+                raise
+    return folder
+
+
+def scenarios() -> list[str]:
+    """The names of the shipped scenarios (``hole_x``, ``hole_y``, ``hole_z``: the paper's three
+    experiments)."""
+    return sorted(n[len("scenarios/") : -len(".toml")] for n, _ in _native.ASSETS if n.startswith("scenarios/"))
+
+
+def scenario_path(name: str) -> str:
+    """The file of the shipped scenario ``name`` (``"hole_z"``), usable from any folder (its URDF
+    and baseline beside it, as in the repository)."""
+    if name not in scenarios():
+        raise ScenarioError(f"no shipped scenario {name!r}; the shipped ones: {', '.join(scenarios())}")
+    return str(assets_dir() / "scenarios" / f"{name}.toml")
+
+
 def run(
     scenario_path: Path,
     *,
     overrides: Optional[Mapping[str, Any]] = None,
     controller: Optional[Callable[[Obs], Command]] = None,
     record: Optional[Path] = None,
-    plant: str = "physics",
-) -> dict:
+    plant: Plant = "physics",
+) -> Summary:
     """``cdsim run``: the scenario (with ``overrides``, dotted paths as in sweep files) to its
     end; the summary, as ``cdsim run --summary`` writes it. ``controller`` ``None`` runs the
     scenario's own; a callable ``obs -> command dict`` runs instead, once per control tick
     (a command with ``"diagnostics"`` from :meth:`PaperController.tick` reports them).
     ``record``: an ``.rrd`` path. A controller that raises ends the run with its exception,
     whose ``summary`` attribute holds the summary so far; Ctrl-C raises ``KeyboardInterrupt``
-    with the recording closed."""
+    with the recording closed; a run that stops early otherwise (the simulation diverged)
+    raises :class:`RunStopped` with ``summary`` and ``stop``."""
     callback = None
     if controller is not None:
         if not callable(controller):
-            raise ValueError("controller: a callable obs -> command dict, or None")
+            raise ScenarioError("controller: a callable obs -> command dict, or None")
 
         def callback(raw: bytes):
             command = controller(_obs(raw, False))
@@ -209,9 +297,7 @@ def run(
             plant=plant,
         )
     except BaseException as e:
-        if isinstance(getattr(e, "summary", None), str):
-            e.summary = json.loads(e.summary)
-        raise
+        raise _with_summary(e)
     return json.loads(text)
 
 
@@ -232,7 +318,7 @@ class Sim:
         self,
         scenario_path: Path,
         *,
-        plant: str = "physics",
+        plant: Plant = "physics",
         overrides: Optional[Mapping[str, Any]] = None,
         record: Optional[Path] = None,
     ) -> None:
@@ -251,6 +337,21 @@ class Sim:
         """Control ticks in the scenario's duration."""
         return self._sim.steps
 
+    @property
+    def duration(self) -> float:
+        """The scenario's duration (s)."""
+        return self._sim.duration
+
+    @property
+    def hole_axis(self) -> int:
+        """The hole's axis in Σ_obj (0, 1, 2 for x, y, z); the hole opens along +axis."""
+        return self._sim.hole_axis
+
+    @property
+    def hole_depth(self) -> float:
+        """The hole's depth (m)."""
+        return self._sim.hole_depth
+
     def reset(self, seed: Optional[int] = None) -> Obs:
         """Starts the run from the scenario's start (ending one that is going); the first
         observation. The simulation is deterministic: ``seed`` is accepted for the Gymnasium
@@ -259,30 +360,40 @@ class Sim:
         return _obs(self._sim.reset(), False)
 
     def step(self, command: Command) -> Obs:
-        """One control tick of ``command``; the observation after it. Raises ``RuntimeError``
-        once the run has ended, or when it stops early (then ``summary()`` says why)."""
-        packed = _pack_command(command)  # a Mapping, or a ValueError
-        raw, done = self._sim.step(packed, command.get("diagnostics"))
+        """One control tick of ``command``; the observation after it. Raises :class:`StateError`
+        once the run has ended, :class:`RunStopped` (with ``summary`` and ``stop``) when it
+        stops early, :class:`CommandError` for a command it refuses (the run goes on)."""
+        packed = _pack_command(command)  # a Mapping, or a CommandError
+        try:
+            raw, done = self._sim.step(packed, command.get("diagnostics"))
+        except RunStopped as e:
+            raise _with_summary(e)
         return _obs(raw, done)
 
-    def summary(self) -> dict:
+    def summary(self) -> Summary:
         """The summary of the run that ended (as ``cdsim run --summary``)."""
         return json.loads(self._sim.summary())
 
     def close(self) -> None:
-        """Ends the run at this tick, keeping its summary and recording."""
+        """Ends the run at this tick, keeping its summary and recording; its stop is
+        ``closed``."""
         self._sim.close()
 
     def __enter__(self) -> "Sim":
         return self
 
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
+    def __exit__(self, exc_type: Any, *exc: Any) -> None:
+        # Ctrl-C in the caller's loop ends the run as SIGINT ends `cdsim run`; any other way out
+        # of the block closes it.
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+            self._sim.interrupt()
+        else:
+            self.close()
 
 
 class PaperController:
     """Ajoudani et al.'s CDS/CMS controller on the scenario's task (``mode``: ``"cds_cms"``,
-    ``"cms_only"`` or ``"cds_only"``; ``None``: the scenario's), for a loop written in Python.
+    ``"cms_only"`` or ``"fixed"``; ``None``: the scenario's), for a loop written in Python.
     ``tick(obs)`` returns the command dict with the controller's ``e_K``, ``K_c`` (6×6, Σ_obj),
     ``k_cms`` and ``diagnostics`` (handed back to :meth:`Sim.step` so the run reports them)."""
 
@@ -290,7 +401,7 @@ class PaperController:
         self,
         scenario_path: Path,
         *,
-        mode: Optional[str] = None,
+        mode: Optional[Mode] = None,
         overrides: Optional[Mapping[str, Any]] = None,
     ) -> None:
         self._c = _native.PaperController(fspath(scenario_path), mode=mode, overrides=_overrides(overrides))
@@ -299,15 +410,15 @@ class PaperController:
     def mode(self) -> str:
         return self._c.mode
 
-    def tick(self, obs: Obs) -> dict:
+    def tick(self, obs: Obs) -> Command:
         raw, d = self._c.tick(_pack_obs(obs))
         v = np.frombuffer(raw, dtype=np.float64).copy()
         return {
-            "q_cmd": v[0:14],
-            "qdot_cmd": v[14:28],
-            "k_joint": v[28:42],
-            "tau_ff": v[42:56],
-            "damping": v[57:71] if v[56] else None,
+            "q_cmd": v[_CMD["q_cmd"]],
+            "qdot_cmd": v[_CMD["qdot_cmd"]],
+            "k_joint": v[_CMD["k_joint"]],
+            "tau_ff": v[_CMD["tau_ff"]],
+            "damping": v[_CMD["damping"]] if v[_HAS_DAMPING] else None,
             "e_K": d.e_K,
             "K_c": np.frombuffer(d.K_c, dtype=np.float64).reshape(6, 6),
             "k_cms": d.k_cms,
@@ -323,7 +434,7 @@ class PaperController:
         """Replaces K_des (6×6, Σ_obj; symmetric positive definite)."""
         k = np.asarray(k, dtype=np.float64)
         if k.shape != (6, 6):
-            raise ValueError(f"K_des: shape {k.shape}, expected (6, 6)")
+            raise CommandError(f"K_des: shape {k.shape}, expected (6, 6)")
         self._c.set_k_desired(k.reshape(-1).tolist())
 
     def set_translational_stiffness(self, k_xyz: np.ndarray) -> None:
@@ -331,7 +442,7 @@ class PaperController:
         k = self.k_desired
         x = np.asarray(k_xyz, dtype=np.float64)
         if x.shape != (3,):
-            raise ValueError(f"k_xyz: shape {x.shape}, expected (3,)")
+            raise CommandError(f"k_xyz: shape {x.shape}, expected (3,)")
         k[:3, :3] = np.diag(x)
         k[:3, 3:] = 0.0
         k[3:, :3] = 0.0
@@ -341,7 +452,7 @@ class PaperController:
         """Shifts the tool's target from the task's trajectory by ``offset`` (Σ_obj, m)."""
         x = np.asarray(offset, dtype=np.float64).reshape(-1)
         if x.shape != (3,):
-            raise ValueError(f"offset: shape {x.shape}, expected (3,)")
+            raise CommandError(f"offset: shape {x.shape}, expected (3,)")
         self._c.set_target_offset([float(v) for v in x])
 
 
@@ -351,7 +462,7 @@ def read_recording(path: Path, *, index: str = "sim_time", contents: str = "/**"
     by rerun's own reader of the version cdsim writes (``rerun-sdk[datafusion]==0.36``, the
     ``[rerun]`` extra), through a local server on loopback. E.g.
     ``read_recording("out/hole_z.rrd", contents="/metrics/**")``."""
-    import rerun as rr
+    rr = _extra("rerun", "rerun", "read_recording")
 
     with rr.server.Server(host="127.0.0.1", datasets={"run": [fspath(path)]}) as server:
         dataset = server.client().get_dataset("run")
@@ -359,9 +470,39 @@ def read_recording(path: Path, *, index: str = "sim_time", contents: str = "/**"
 
 
 def read_results(sweep_dir: Path):
-    """A sweep's ``results.parquet`` as a pandas DataFrame (one line: ``pandas.read_parquet``)."""
-    import pandas as pd
+    """A sweep's ``results.parquet`` as a pandas DataFrame (one line: ``pandas.read_parquet``;
+    the ``[results]`` extra)."""
+    pd = _extra("pandas", "results", "read_results")
 
     return pd.read_parquet(fspath(sweep_dir) + "/results.parquet")
 
 
+
+
+def _extra(module: str, extra: str, what: str):
+    """``module``, or an ImportError naming the extra that installs it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as e:
+        raise ModuleNotFoundError(
+            f"cdsim.{what} needs {module!r}, which the [{extra}] extra installs: "
+            f"pip install 'cdsim[{extra}]' (from a checkout: pip install './python[{extra}]')",
+            name=e.name,
+        ) from e
+
+
+def _register_env() -> None:
+    """``cdsim/PegInHole-v0`` in Gymnasium's registry when Gymnasium is installed (the ``[gym]``
+    extra), so that ``gymnasium.make`` finds it after ``import cdsim``; :mod:`cdsim.gym` itself
+    loads only when an env is made."""
+    try:
+        import gymnasium
+    except ModuleNotFoundError:
+        return
+    if "cdsim/PegInHole-v0" not in gymnasium.registry:
+        gymnasium.register(id="cdsim/PegInHole-v0", entry_point="cdsim.gym:PegInHoleEnv")
+
+
+_register_env()

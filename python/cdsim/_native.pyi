@@ -1,5 +1,7 @@
 """The Rust side of cdsim (python/src/lib.rs). Arrays cross as packed native-endian float64
-``bytes`` in the layouts below; use the ``cdsim`` package, which turns them into NumPy arrays."""
+``bytes`` in the layouts below (``(name, offset, length)`` per field, the one table of
+python/src/layout.rs); use the ``cdsim`` package, which turns them into NumPy arrays. Errors are
+raised as ``cdsim.errors`` classes."""
 
 from typing import Callable, Optional, Tuple
 
@@ -7,6 +9,8 @@ OBS_LAYOUT: list[Tuple[str, int, int]]
 OBS_LEN: int
 CMD_LAYOUT: list[Tuple[str, int, int]]
 CMD_LEN: int
+#: ``(path under assets/, text)`` of each shipped scenario, URDF and baseline.
+ASSETS: list[Tuple[str, str]]
 VERSION: str
 
 class Diagnostics:
@@ -15,7 +19,7 @@ class Diagnostics:
     @property
     def K_c(self) -> bytes: ...
     @property
-    def k_cms(self) -> Tuple[float, float]: ...
+    def k_cms(self) -> Optional[Tuple[float, float]]: ...
 
 def run(
     path: str,
@@ -44,6 +48,7 @@ class Sim:
     def step(self, command: bytes, diagnostics: Optional[Diagnostics] = None) -> Tuple[bytes, bool]: ...
     def summary(self) -> str: ...
     def close(self) -> None: ...
+    def interrupt(self) -> None: ...
 
 class PaperController:
     def __init__(self, path: str, mode: Optional[str] = None, overrides: Optional[str] = None) -> None: ...

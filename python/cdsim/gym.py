@@ -1,22 +1,27 @@
-"""A Gymnasium environment of the peg-in-hole cell: ``cdsim/PegInHole-v0``, registered on import.
+"""A Gymnasium environment of the peg-in-hole cell: ``cdsim/PegInHole-v0``, registered by
+``import cdsim`` when Gymnasium is installed (the ``[gym]`` extra). Without ``scenario=`` it runs
+the shipped hole_z, from any folder.
 
->>> import gymnasium as gym, cdsim.gym                                     # doctest: +SKIP
->>> env = gym.make("cdsim/PegInHole-v0", scenario="assets/scenarios/hole_z.toml")  # doctest: +SKIP
+>>> import gymnasium as gym, cdsim                                         # doctest: +SKIP
+>>> env = gym.make("cdsim/PegInHole-v0")                                  # doctest: +SKIP
 """
 
 from __future__ import annotations
 
 from typing import Any, Optional, Sequence, Tuple
 
-import gymnasium
 import numpy as np
-from gymnasium import spaces
 
-from . import PaperController, Sim
+from . import CommandError, PaperController, ScenarioError, Sim, StateError, _extra, scenario_path
+from .types import Summary
+
+gymnasium = _extra("gymnasium", "gym", "gym")
+from gymnasium import spaces  # noqa: E402
 
 __all__ = ["PegInHoleEnv"]
 
-#: Insertion metrics of the run's summary that ``info["metrics"]`` carries at an episode's end.
+#: Insertion metrics of the run's summary that ``info["metrics"]`` carries at an episode's end
+#: (each a key of :class:`cdsim.types.Summary`, checked here at import and read strictly).
 METRICS = (
     "success",
     "insertion_depth_m",
@@ -31,6 +36,9 @@ METRICS = (
     "mean_contact_force_n",
     "e_K_final",
 )
+_unknown = set(METRICS) - set(Summary.__required_keys__) - set(Summary.__optional_keys__)
+if _unknown:
+    raise ImportError(f"cdsim.gym: METRICS names keys no summary has: {sorted(_unknown)}")
 
 
 class PegInHoleEnv(gymnasium.Env):
@@ -97,25 +105,25 @@ class PegInHoleEnv(gymnasium.Env):
         record: Optional[str] = None,
     ) -> None:
         if scenario is None:
-            raise ValueError("cdsim/PegInHole-v0 needs scenario=PATH, e.g. assets/scenarios/hole_z.toml")
+            scenario = scenario_path("hole_z")
         if action not in ("impedance", "joint"):
-            raise ValueError(f"action={action!r}: 'impedance' or 'joint'")
+            raise ScenarioError(f"action={action!r}: 'impedance' or 'joint'")
         self.scenario = str(scenario)
         self.action_kind = action
         self.overrides = dict(overrides or {})
         self.record = record
         self.hole_position_error = np.asarray(hole_position_error, dtype=np.float64)
         if self.hole_position_error.shape != (2, 2):
-            raise ValueError("hole_position_error: ((low, high), (low, high)) in m, one per axis across the hole")
+            raise ScenarioError("hole_position_error: ((low, high), (low, high)) in m, one per axis across the hole")
         probe = Sim(self.scenario, overrides=self.overrides)
         self.dt = probe.dt
         ticks = control_period / self.dt
         if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
-            raise ValueError(f"control_period={control_period}: a whole number of {self.dt} s ticks")
+            raise ScenarioError(f"control_period={control_period}: a whole number of {self.dt} s ticks")
         self.ticks = int(round(ticks))
-        self.duration = probe._sim.duration
-        self.hole_axis = probe._sim.hole_axis
-        self.hole_depth = probe._sim.hole_depth
+        self.duration = probe.duration
+        self.hole_axis = probe.hole_axis
+        self.hole_depth = probe.hole_depth
         probe.close()
         self.max_step = max_step
         self.max_offset = max_offset
@@ -207,12 +215,12 @@ class PegInHoleEnv(gymnasium.Env):
 
     def step(self, action):
         if self._sim is None or self._ended:
-            raise RuntimeError("call reset() first: the episode has ended")
+            raise StateError("call reset() first: the episode has ended")
         action = np.asarray(action, dtype=np.float64).reshape(-1)
         if action.shape != self.action_space.shape:
-            raise ValueError(f"action: shape {action.shape}, expected {self.action_space.shape}")
+            raise CommandError(f"action: shape {action.shape}, expected {self.action_space.shape}")
         if not np.all(np.isfinite(action)):
-            raise ValueError(f"action: not finite: {action}")
+            raise CommandError(f"action: not finite: {action}")
         command = self._command(action)
         obs = self._obs
         for _ in range(self.ticks):
@@ -233,7 +241,7 @@ class PegInHoleEnv(gymnasium.Env):
             self._ended = True
             self._sim.close()
             summary = self._sim.summary()
-            info["metrics"] = {k: summary.get(k) for k in METRICS}
+            info["metrics"] = {k: summary[k] for k in METRICS}  # type: ignore[literal-required]
         return self._features(obs), float(reward), terminated, truncated, info
 
     def close(self):
@@ -242,4 +250,5 @@ class PegInHoleEnv(gymnasium.Env):
             self._sim = None
 
 
-gymnasium.register(id="cdsim/PegInHole-v0", entry_point="cdsim.gym:PegInHoleEnv")
+if "cdsim/PegInHole-v0" not in gymnasium.registry:
+    gymnasium.register(id="cdsim/PegInHole-v0", entry_point="cdsim.gym:PegInHoleEnv")

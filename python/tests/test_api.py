@@ -72,12 +72,14 @@ def test_bad_commands_raise_value_error_naming_key_index_and_value():
     with cdsim.Sim(scenario("hole_z"), overrides=SHORT) as sim:
         obs = sim.reset()
         good = {"q_cmd": obs["q"], "k_joint": np.full(14, 300.0)}
-        with pytest.raises(ValueError, match=r"command\['q_cmd'\]: shape \(3,\)"):
+        with pytest.raises(cdsim.CommandError, match=r"command\['q_cmd'\]: shape \(3,\)"):
             sim.step({**good, "q_cmd": np.zeros(3)})
         k = np.full(14, 300.0)
         k[3] = -1.0
-        with pytest.raises(ValueError, match=r"k_joint.*joint 4.*-1"):
+        # Raised on the Rust side, as the package's class and still a ValueError.
+        with pytest.raises(cdsim.CommandError, match=r"k_joint.*joint 4.*-1") as e:
             sim.step({**good, "k_joint": k})
+        assert isinstance(e.value, ValueError) and isinstance(e.value, cdsim.Error)
         q = np.array(obs["q"])
         q[9] = np.nan
         with pytest.raises(ValueError, match=r"q_cmd.*joint 10.*NaN"):
@@ -103,7 +105,7 @@ def test_step_after_the_end_raises_and_the_summary_stays():
 
 
 def test_overrides_and_bad_values_give_the_cli_s_messages(cdsim_bin, tmp_path):
-    with pytest.raises(ValueError, match="physics.friction"):
+    with pytest.raises(cdsim.ScenarioError, match="physics.friction"):
         cdsim.run(scenario("hole_z"), overrides={"physics.friction": -1.0})
     with pytest.raises(ValueError, match="physics.frictio"):
         cdsim.Sim(scenario("hole_z"), overrides={"physics.frictio": 0.3})
@@ -199,6 +201,103 @@ def test_ctrl_c_in_a_sim_loop_leaves_the_summary_and_recording(tmp_path):
                 obs = sim.step(controller.tick(obs))
     timer.join()
     summary = sim.summary()
-    assert summary["stop"]["kind"] == "failed" and "closed from Python" in summary["error"]
+    # Ctrl-C in the caller's loop is an interruption, as SIGINT is for `cdsim run`.
+    assert summary["stop"]["kind"] == "interrupted" and summary["stop"]["signal"] == "SIGINT"
+    assert summary["interrupted"] and "interrupted by SIGINT" in summary["error"]
     assert 0 < summary["steps"] < 8000
     assert cdsim.read_recording(rrd, contents="/metrics/**").num_rows > 0
+
+
+def test_close_mid_run_is_closed_not_failed(tmp_path):
+    sim = cdsim.Sim(scenario("hole_z"), overrides=SHORT, record=tmp_path / "r.rrd")
+    obs = sim.reset()
+    for _ in range(20):
+        obs = sim.step({"q_cmd": obs["q"], "k_joint": np.full(14, 300.0)})
+    sim.close()
+    summary = sim.summary()
+    assert summary["stop"] == {"kind": "closed", "t": pytest.approx(0.02)}
+    assert not summary["interrupted"] and "closed by the caller" in summary["error"]
+    assert summary["steps"] == 20
+    with pytest.raises(cdsim.StateError, match="has ended"):
+        sim.step({"q_cmd": obs["q"], "k_joint": np.full(14, 300.0)})
+
+
+def test_every_summary_key_is_typed_and_a_renamed_one_would_fail():
+    """`cdsim.types.Summary` against real summaries: the physics plant with the paper's
+    controller has every key, the kinematic plant the required ones; a key the Rust side renames
+    is missing from one and extra in the other, and this fails."""
+    from cdsim.types import Summary
+
+    required, optional = set(Summary.__required_keys__), set(Summary.__optional_keys__)
+    physics = cdsim.run(scenario("hole_z"), overrides=SHORT)
+    assert set(physics) == required | optional
+    kinematic = cdsim.run(scenario("hole_z"), overrides=SHORT, plant="kinematic")
+    assert required <= set(kinematic) <= required | optional
+    # A controller without common mode stiffnesses or task-priority state: those keys absent.
+    own = cdsim.run(scenario("hole_z"), overrides=SHORT,
+                    controller=lambda o: {"q_cmd": o["q"], "k_joint": np.full(14, 300.0)})
+    assert not {"k_cms_initial", "k_cms_final", "joint_limit_active_fraction"} & set(own)
+    assert "k_cms1" not in own["time_series"]
+
+
+def test_the_exceptions_are_the_package_s_and_the_builtins_they_replace():
+    assert issubclass(cdsim.ScenarioError, ValueError) and issubclass(cdsim.CommandError, ValueError)
+    assert issubclass(cdsim.StateError, RuntimeError) and issubclass(cdsim.RunStopped, RuntimeError)
+    for e in (cdsim.ScenarioError, cdsim.CommandError, cdsim.StateError, cdsim.RunStopped,
+              cdsim.OutputError):
+        assert issubclass(e, cdsim.Error)
+    with pytest.raises(cdsim.ScenarioError, match="plant"):
+        cdsim.Sim(scenario("hole_z"), plant="rigid")
+    with pytest.raises(cdsim.StateError, match="reset"):
+        cdsim.Sim(scenario("hole_z"), overrides=SHORT).step({"q_cmd": np.zeros(14), "k_joint": np.ones(14)})
+
+
+def test_a_run_that_diverges_raises_run_stopped_with_the_summary():
+    # A joint speed bound no motion stays under: the physics reports a divergence at once.
+    with pytest.raises(cdsim.RunStopped) as e:
+        cdsim.run(scenario("hole_z"), overrides={**SHORT, "physics.max_joint_speed": 1e-9})
+    assert e.value.stop["kind"] == "diverged" and e.value.summary["stop"] == e.value.stop
+    assert e.value.summary["steps"] < 2000
+
+
+def test_the_layout_comes_from_one_table():
+    """The observation and the command are sliced by name from the native module's table; the
+    Python side writes no offset of its own."""
+    import inspect
+    import re
+
+    for table, length in ((cdsim._native.OBS_LAYOUT, cdsim._native.OBS_LEN),
+                          (cdsim._native.CMD_LAYOUT, cdsim._native.CMD_LEN)):
+        end = 0
+        for _, start, n in table:
+            assert start == end
+            end += n
+        assert end == length
+    source = inspect.getsource(cdsim)
+    assert not re.search(r"v\[\d+(:\d+)?\]|buf\[\d+\]", source), "a literal offset in cdsim/__init__.py"
+    with cdsim.Sim(scenario("hole_z"), overrides=SHORT) as sim:
+        obs = sim.reset()
+    assert set(obs) == set(cdsim.types.Observation.__annotations__)
+
+
+def test_the_shipped_scenarios_come_with_the_package(tmp_path, monkeypatch):
+    monkeypatch.setenv("CDSIM_ASSETS", str(tmp_path / "cache"))
+    assert cdsim.scenarios() == ["hole_x", "hole_y", "hole_z"]
+    p = cdsim.scenario_path("hole_z")
+    assert open(p).read() == open(scenario("hole_z")).read()
+    assert (tmp_path / "cache").exists() and p.startswith(str(tmp_path / "cache"))
+    with pytest.raises(cdsim.ScenarioError, match="hole_z"):
+        cdsim.scenario_path("hole_w")
+    monkeypatch.chdir(tmp_path)
+    assert cdsim.run(p, overrides=SHORT, plant="kinematic")["scenario"] == "hole_z"
+
+
+def test_a_missing_extra_names_the_extra(monkeypatch, tmp_path):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "rerun", None)
+    with pytest.raises(ModuleNotFoundError, match=r"\[rerun\] extra"):
+        cdsim.read_recording(tmp_path / "r.rrd")
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    with pytest.raises(ModuleNotFoundError, match=r"\[results\] extra"):
+        cdsim.read_results(tmp_path)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import cdsim.gym  # noqa: F401
+import cdsim
+import cdsim.gym
 from conftest import scenario
 
 SHORT = {"task.duration": 1.0, "task.hold": 0.2, "task.insertion_time": 0.7}
@@ -66,5 +67,32 @@ def test_the_paper_s_controller_through_the_impedance_actions_inserts_and_is_rew
 def test_a_control_period_that_is_not_whole_ticks_is_refused():
     with pytest.raises(ValueError, match="whole number"):
         gym.make("cdsim/PegInHole-v0", scenario=scenario("hole_z"), control_period=0.0105)
-    with pytest.raises(ValueError, match="scenario"):
-        gym.make("cdsim/PegInHole-v0")
+
+
+
+def test_the_env_runs_the_shipped_hole_z_without_a_scenario():
+    env = gym.make("cdsim/PegInHole-v0", overrides=SHORT)
+    assert env.unwrapped.scenario.endswith("hole_z.toml") and env.unwrapped.hole_depth == 0.04
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    env.close()
+
+
+def test_the_episode_s_metrics_are_the_summary_s_and_a_renamed_key_fails(monkeypatch):
+    """`info["metrics"]` reads each key strictly: a key the summary does not have (a rename on
+    the Rust side) raises instead of becoming None."""
+    env = gym.make("cdsim/PegInHole-v0", overrides={**SHORT, "task.duration": 0.05})
+    env.reset(seed=0)
+    info = {}
+    for _ in range(5):
+        *_, terminated, truncated, info = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+    assert set(info["metrics"]) == set(cdsim.gym.METRICS)
+    assert all(v is not None for k, v in info["metrics"].items() if k != "time_to_insert_s"
+               and k != "first_contact_s")
+    monkeypatch.setattr(cdsim.gym, "METRICS", cdsim.gym.METRICS + ("peak_lateral_force_N",))
+    env.reset(seed=0)
+    with pytest.raises(KeyError, match="peak_lateral_force_N"):
+        for _ in range(5):
+            env.step(env.action_space.sample())

@@ -28,35 +28,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario in closed loop and summarise it.
-    Run {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Integrate the commanded joint velocities exactly instead of simulating physics.
-        #[arg(long)]
-        kinematic: bool,
-        /// Controller mode (overrides the scenario's `controller.mode`): cds_cms, cms_only, fixed.
-        #[arg(long)]
-        mode: Option<Mode>,
-        /// Write the summary JSON here.
-        #[arg(long)]
-        summary: Option<PathBuf>,
-        /// Write the Rerun recording here (default: next to the summary, else out/<name>.rrd).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Do not record.
-        #[arg(long, conflicts_with = "out")]
-        no_record: bool,
-        /// Recording rate of poses, ellipsoids and metrics (Hz).
-        #[arg(long, default_value_t = 100.0)]
-        record_rate: f64,
-        /// Record contacts and forces at every control tick.
-        #[arg(long)]
-        record_forces_every_step: bool,
-        /// Refuse a run estimated above this many minutes of compute (the estimate is printed
-        /// by `cdsim inspect`).
-        #[arg(long, default_value_t = crate::run::cost::DEFAULT_MAX_MINUTES)]
-        max_minutes: f64,
-    },
+    Run(RunArgs),
     /// Measure the realised relative stiffness in the physics and compare it with Eq. 3.
     ProbeStiffness {
         /// Scenario file (TOML).
@@ -203,6 +175,37 @@ enum Command {
 }
 
 #[derive(clap::Args)]
+struct RunArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Integrate the commanded joint velocities exactly instead of simulating physics.
+    #[arg(long)]
+    kinematic: bool,
+    /// Controller mode (overrides the scenario's `controller.mode`): cds_cms, cms_only, fixed.
+    #[arg(long)]
+    mode: Option<Mode>,
+    /// Write the summary JSON here.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// Write the Rerun recording here (default: next to the summary, else out/<name>.rrd).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Do not record.
+    #[arg(long, conflicts_with = "out")]
+    no_record: bool,
+    /// Recording rate of poses, ellipsoids and metrics (Hz).
+    #[arg(long, default_value_t = 100.0)]
+    record_rate: f64,
+    /// Record contacts and forces at every control tick.
+    #[arg(long)]
+    record_forces_every_step: bool,
+    /// Refuse a run estimated above this many minutes of compute (the estimate is printed
+    /// by `cdsim inspect`).
+    #[arg(long, default_value_t = crate::run::cost::DEFAULT_MAX_MINUTES)]
+    max_minutes: f64,
+}
+
+#[derive(clap::Args)]
 struct SweepArgs {
     /// Sweep file (TOML).
     file: PathBuf,
@@ -269,6 +272,7 @@ fn sweep(args: SweepArgs, registry: &Registry) -> Result<()> {
     } else {
         sweep::Sweep::load(&args.file)?
     };
+    registry.admit(&loaded.base)?;
     eprintln!(
         "{}: {} cases; shard {}/{}",
         args.file.display(),
@@ -311,78 +315,22 @@ fn sweep(args: SweepArgs, registry: &Registry) -> Result<()> {
 
 fn dispatch(command: Command, registry: &Registry) -> Result<()> {
     match command {
-        Command::Run {
-            scenario,
-            kinematic,
-            mode,
-            summary,
-            out,
-            no_record,
-            record_rate,
-            record_forces_every_step,
-            max_minutes,
-        } => {
-            if !(record_rate > 0.0 && record_rate.is_finite()) {
-                anyhow::bail!("--record-rate must be > 0, got {record_rate}");
-            }
-            if max_minutes.is_nan() || max_minutes <= 0.0 {
-                anyhow::bail!("--max-minutes must be > 0, got {max_minutes}");
-            }
-            let loaded = Scenario::load(&scenario)?;
-            let recording = (!no_record).then(|| {
-                out.unwrap_or_else(|| RunJob::default_recording(summary.as_ref(), &loaded))
-            });
-            let job = RunJob {
-                plant: if kinematic {
-                    PlantKind::Kinematic
-                } else {
-                    PlantKind::Physics
-                },
-                mode,
-                summary,
-                recording: recording.clone(),
-                recorder: RecorderOptions {
-                    rate_hz: record_rate,
-                    forces_every_step: record_forces_every_step,
-                    ..Default::default()
-                },
-                progress: !kinematic,
-                interruptible: true,
-                max_minutes,
-                registry: Some(registry),
-                ..Default::default()
-            };
-            let s = job.execute(&loaded)?;
-            let mut text = s.to_string();
-            if let Some(p) = &recording {
-                text.push_str(&format!("  {:<28} {}\n", "recording", p.display()));
-            }
-            emit(&text)?;
-            if let Some(e) = &s.error {
-                let message = format!("{}: {e}", scenario.display());
-                if let Some(signal) = s.stop.signal() {
-                    // 128 + the signal, as a shell reports a process it killed.
-                    return Err(anyhow::Error::new(Interrupted(signal.exit_code(), message)));
-                }
-                anyhow::bail!(message);
-            }
-        }
+        Command::Run(args) => run(args, registry),
         Command::ProbeStiffness {
             scenario,
             at_time,
             json,
         } => {
-            let s = Scenario::load(&scenario)?;
+            let s = registry.load(&scenario)?;
             let r = crate::studies::probe::probe_stiffness(&s, at_time, &Default::default())?;
-            if json {
-                emit(&(serde_json::to_string_pretty(&r)? + "\n"))?;
-            } else {
-                emit(&r.to_string())?;
-            }
+            print(&r, json)
         }
-        Command::Bless { scenarios, mode } => {
-            baseline::bless(&scenarios, &mode, registry, &mut std::io::stdout())?
-        }
+        Command::Bless { scenarios, mode } => Ok(baseline::bless(
+            &scenarios,
+            &mode,
+            registry,
+            &mut std::io::stdout(),
+        )?),
         Command::Check {
             scenarios,
             mode,
@@ -399,16 +347,17 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
                 allow_changed_scenario,
             };
             baseline::check(&scenarios, &opts, registry, &mut std::io::stdout())?;
+            Ok(())
         }
         Command::Compare {
             scenarios,
             summaries,
-        } => baseline::compare_modes(
+        } => Ok(crate::studies::compare::compare_modes(
             &scenarios,
             summaries.as_deref(),
             registry,
             &mut std::io::stdout(),
-        )?,
+        )?),
         Command::Converge {
             scenario,
             substeps,
@@ -417,36 +366,18 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             contact_hz,
             json,
         } => {
-            use crate::studies::converge::{Knob, Study};
-            let s = Scenario::load(&scenario)?;
-            let study = Study {
-                axes: vec![
-                    (Knob::Substeps, substeps.iter().map(|&n| n as f64).collect()),
-                    (Knob::PredictionDistance, prediction),
-                    (Knob::ActiveContactDistance, active_contact),
-                    (Knob::ContactFrequency, contact_hz),
-                ]
-                .into_iter()
-                .filter(|(_, v)| !v.is_empty())
-                .collect(),
-            };
-            crate::studies::converge::run(&s, &study, &mut std::io::stdout(), json.as_deref())?;
+            use crate::studies::converge::Knob;
+            let axes = vec![
+                (Knob::Substeps, substeps.iter().map(|&n| n as f64).collect()),
+                (Knob::PredictionDistance, prediction),
+                (Knob::ActiveContactDistance, active_contact),
+                (Knob::ContactFrequency, contact_hz),
+            ];
+            converge(&registry.load(&scenario)?, axes, json.as_deref())
         }
         Command::Sweep { action, args } => match (action, args) {
-            (Some(SweepAction::Merge { dirs, out }), _) => {
-                let (records, missing) = crate::studies::sweep::merge(&dirs, &out)?;
-                emit(&format!(
-                    "{} cases merged into {}{}\n",
-                    records.len(),
-                    out.display(),
-                    if missing > 0 {
-                        format!(" ({missing} cases of the sweep are in none of the shards)")
-                    } else {
-                        String::new()
-                    }
-                ))?;
-            }
-            (None, Some(args)) => sweep(args, registry)?,
+            (Some(SweepAction::Merge { dirs, out }), _) => merge(&dirs, &out),
+            (None, Some(args)) => sweep(args, registry),
             (None, None) => anyhow::bail!("cdsim sweep FILE --out DIR, or cdsim sweep merge"),
         },
         Command::OptimisePosture {
@@ -457,60 +388,15 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             json,
             write_start,
         } => {
-            let s = Scenario::load(&scenario)?;
-            let opt = crate::studies::optimise::optimise(&s, budget, starts, seed)?;
-            if let Some(p) = write_start {
-                let text = crate::studies::optimise::as_start(&s, &opt)?;
-                std::fs::write(&p, text)
-                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
-            }
-            if json {
-                emit(&(serde_json::to_string_pretty(&opt)? + "\n"))?;
-            } else {
-                emit(&opt.to_string())?;
-            }
-            if !opt.feasible {
-                anyhow::bail!(
-                    "{}: --budget {}° is infeasible: the task's own motion moves a joint {:.2}° beyond it",
-                    scenario.display(),
-                    budget,
-                    opt.budget_excess_rad.to_degrees()
-                );
-            }
+            let s = registry.load(&scenario)?;
+            optimise(&s, budget, starts, seed, json, write_start)
         }
         Command::Plot {
             dirs,
             front,
             use_stored,
-        } => {
-            let files = match (&front, &dirs[..]) {
-                (Some(stem), _) => crate::studies::plot::front(&dirs, stem, use_stored)?,
-                (None, [dir]) => {
-                    let plots = crate::studies::plot::plot_dir(dir)?;
-                    if let Some(note) = &plots.note {
-                        eprintln!("{}: {note}", dir.display());
-                    }
-                    plots.files
-                }
-                (None, _) => {
-                    anyhow::bail!("cdsim plot DIR takes one folder (several with --front)")
-                }
-            };
-            for p in files {
-                emit(&format!("{}\n", p.display()))?;
-            }
-        }
-        Command::Report { scenario, out } => {
-            let s = Scenario::load(&scenario)?;
-            let t0 = std::time::Instant::now();
-            let r = crate::studies::report::report(&s, &out)?;
-            emit(&format!(
-                "{} ({} figures, {:.1} s)\n",
-                r.index.display(),
-                r.figures.len(),
-                t0.elapsed().as_secs_f64()
-            ))?;
-        }
+        } => plot(&dirs, front.as_ref(), use_stored),
+        Command::Report { scenario, out } => report(&registry.load(&scenario)?, &out),
         Command::Inspect {
             scenario,
             q_a,
@@ -518,14 +404,155 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             k_joint,
             json,
         } => {
-            let s = Scenario::load(&scenario)?;
+            let s = registry.load(&scenario)?;
             let report = InspectReport::of(&s, &Overrides { q_a, q_b, k_joint })?;
-            if json {
-                emit(&(serde_json::to_string_pretty(&report)? + "\n"))?;
-            } else {
-                emit(&report.to_string())?;
-            }
+            print(&report, json)
         }
+    }
+}
+
+/// `cdsim run`: the summary as text, then an error (with a signal's exit code) if the run
+/// stopped early.
+fn run(a: RunArgs, registry: &Registry) -> Result<()> {
+    if !(a.record_rate > 0.0 && a.record_rate.is_finite()) {
+        anyhow::bail!("--record-rate must be > 0, got {}", a.record_rate);
+    }
+    if a.max_minutes.is_nan() || a.max_minutes <= 0.0 {
+        anyhow::bail!("--max-minutes must be > 0, got {}", a.max_minutes);
+    }
+    let loaded = registry.load(&a.scenario)?;
+    let recording = (!a.no_record).then(|| {
+        a.out
+            .unwrap_or_else(|| RunJob::default_recording(a.summary.as_ref(), &loaded))
+    });
+    let job = RunJob {
+        plant: if a.kinematic {
+            PlantKind::Kinematic
+        } else {
+            PlantKind::Physics
+        },
+        mode: a.mode,
+        summary: a.summary,
+        recording: recording.clone(),
+        recorder: RecorderOptions {
+            rate_hz: a.record_rate,
+            forces_every_step: a.record_forces_every_step,
+            ..Default::default()
+        },
+        progress: !a.kinematic,
+        interruptible: true,
+        max_minutes: a.max_minutes,
+        registry: Some(registry),
+        ..Default::default()
+    };
+    let s = job.execute(&loaded)?;
+    let mut text = s.to_string();
+    if let Some(p) = &recording {
+        text.push_str(&format!("  {:<28} {}\n", "recording", p.display()));
+    }
+    emit(&text)?;
+    if let Some(e) = s.stop.error() {
+        let message = format!("{}: {e}", a.scenario.display());
+        if let Some(signal) = s.stop.signal() {
+            // 128 + the signal, as a shell reports a process it killed.
+            return Err(anyhow::Error::new(Interrupted(signal.exit_code(), message)));
+        }
+        anyhow::bail!(message);
+    }
+    Ok(())
+}
+
+/// A report as pretty JSON or as its text.
+fn print<T: serde::Serialize + std::fmt::Display>(report: &T, json: bool) -> Result<()> {
+    if json {
+        emit(&(serde_json::to_string_pretty(report)? + "\n"))?;
+    } else {
+        emit(&report.to_string())?;
+    }
+    Ok(())
+}
+
+/// `cdsim converge`: the settings given (an empty list is left out), each against its finest.
+fn converge(
+    s: &Scenario,
+    axes: Vec<(crate::studies::converge::Knob, Vec<f64>)>,
+    json: Option<&std::path::Path>,
+) -> Result<()> {
+    let study = crate::studies::converge::Study {
+        axes: axes.into_iter().filter(|(_, v)| !v.is_empty()).collect(),
+    };
+    crate::studies::converge::run(s, &study, &mut std::io::stdout(), json)?;
+    Ok(())
+}
+
+/// `cdsim report`: the page and how long it took.
+fn report(s: &Scenario, out: &std::path::Path) -> Result<()> {
+    let t0 = std::time::Instant::now();
+    let r = crate::studies::report::report(s, out)?;
+    emit(&format!(
+        "{} ({} figures, {:.1} s)\n",
+        r.index.display(),
+        r.figures.len(),
+        t0.elapsed().as_secs_f64()
+    ))?;
+    Ok(())
+}
+
+fn merge(dirs: &[PathBuf], out: &std::path::Path) -> Result<()> {
+    let (records, missing) = crate::studies::sweep::merge(dirs, out)?;
+    emit(&format!(
+        "{} cases merged into {}{}\n",
+        records.len(),
+        out.display(),
+        if missing > 0 {
+            format!(" ({missing} cases of the sweep are in none of the shards)")
+        } else {
+            String::new()
+        }
+    ))?;
+    Ok(())
+}
+
+fn optimise(
+    s: &Scenario,
+    budget: f64,
+    starts: usize,
+    seed: u64,
+    json: bool,
+    write_start: Option<PathBuf>,
+) -> Result<()> {
+    let opt = crate::studies::optimise::optimise(s, budget, starts, seed)?;
+    if let Some(p) = write_start {
+        let text = crate::studies::optimise::as_start(s, &opt)?;
+        std::fs::write(&p, text)
+            .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
+    }
+    print(&opt, json)?;
+    if !opt.feasible {
+        anyhow::bail!(
+            "{}: --budget {}° is infeasible: the task's own motion moves a joint {:.2}° beyond it",
+            s.path.display(),
+            budget,
+            opt.budget_excess_rad.to_degrees()
+        );
+    }
+    Ok(())
+}
+
+fn plot(dirs: &[PathBuf], front: Option<&PathBuf>, use_stored: bool) -> Result<()> {
+    let files = match (front, dirs) {
+        (Some(stem), _) => crate::studies::plot::front(dirs, stem, use_stored)?,
+        (None, [dir]) => {
+            let plots = crate::studies::plot::plot_dir(dir)?;
+            if let Some(note) = &plots.note {
+                eprintln!("{}: {note}", dir.display());
+            }
+            plots.files
+        }
+        (None, _) => anyhow::bail!("cdsim plot DIR takes one folder (several with --front)"),
+    };
+    for p in files {
+        emit(&format!("{}\n", p.display()))?;
     }
     Ok(())
 }
@@ -578,6 +605,10 @@ pub fn main_with(extra: &[Registration]) -> ExitCode {
         Err(e) if e.downcast_ref::<Interrupted>().is_some() => {
             eprintln!("error: {e:#}");
             ExitCode::from(e.downcast_ref::<Interrupted>().map_or(1, |i| i.0))
+        }
+        Err(e) if matches!(e.downcast_ref(), Some(crate::Error::Regression { .. })) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(crate::Error::REGRESSION_EXIT)
         }
         Err(e) => {
             eprintln!("error: {e:#}");

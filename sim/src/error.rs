@@ -50,6 +50,11 @@ pub enum Error {
     /// A contact-force regression baseline cannot be used; the message says how to re-bless.
     #[error("{path}: {message}")]
     Baseline { path: PathBuf, message: String },
+    /// Fresh runs moved past a baseline's tolerances: the check ran and found a contact-force
+    /// regression (the CLI's exit code [`Error::REGRESSION_EXIT`], apart from an unusable
+    /// baseline's 1).
+    #[error("{path}: {message}")]
+    Regression { path: PathBuf, message: String },
     /// A controller's command that the plant cannot take (NaN, a negative stiffness, a torque
     /// beyond the effort limit, …); the message names the joint and the value.
     #[error("the command was refused: {0}")]
@@ -106,6 +111,9 @@ impl Signal {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// The exit code of `cdsim check` on a regression (1 is any other error, 2 a usage error).
+    pub const REGRESSION_EXIT: u8 = 3;
+
     /// The `map_err` of an I/O call on `path`: `Error::Io` saying `what` failed.
     pub fn io<'a>(
         path: &'a std::path::Path,

@@ -29,6 +29,12 @@ pub mod nan_as_null {
         Ok(<[Option<f64>; 2]>::deserialize(d)?.map(|v| v.unwrap_or(f64::NAN)))
     }
 
+    /// A pair that may be absent: `null`, or a pair with a `null` in it (the earlier form of
+    /// "no such pair"), reads as `None`.
+    pub fn optional_pair<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+        Ok(Option::<[Option<f64>; 2]>::deserialize(d)?.and_then(|[a, b]| Some([a?, b?])))
+    }
+
     /// A list.
     pub fn list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
         Ok(Vec::<Option<f64>>::deserialize(d)?

@@ -1,8 +1,10 @@
-//! The library's modules read top-down: no module of `sim/src` uses one that uses it back,
-//! directly or around a circle. The graph is built from the source text — every `crate::…` and
-//! `super::…` path and every `use` of a child module, comments left out — so the check needs no
-//! tool beyond the test suite; `cargo modules dependencies --lib -p cdsim --acyclic` (cargo-modules)
-//! checks the same from rust-analyzer's view.
+//! The library's folders are floors: each top-level module of `sim/src` uses only those declared
+//! before it in `lib.rs`, whose `pub mod` lines, bottom floor first, are the one place the order
+//! is written. Inside a floor, no module uses one that uses it back. The graph is built from the
+//! source text — every `crate::…` and `super::…` path and every `use` of a child module, comments
+//! left out — so the check needs no tool beyond the test suite;
+//! `cargo modules dependencies --lib -p cdsim --acyclic` (cargo-modules) checks the cycles from
+//! rust-analyzer's view.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -172,13 +174,90 @@ fn name(m: &str) -> &str {
     if m.is_empty() { "crate" } else { m }
 }
 
+/// The floors, bottom first: the top-level modules in the order `lib.rs` declares them.
+fn floors(src: &Path) -> Vec<String> {
+    std::fs::read_to_string(src.join("lib.rs"))
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod "))
+        .map(|l| l.trim_end_matches(';').trim().to_owned())
+        .collect()
+}
+
+/// The uses that run from a floor to one above it, as `(module, module it uses)`.
+fn back_arrows(src: &Path) -> Vec<(String, String)> {
+    let floors = floors(src);
+    let floor = |m: &str| {
+        let top = m.split("::").next().unwrap_or(m);
+        floors.iter().position(|f| f == top)
+    };
+    let mut back = Vec::new();
+    for (m, to) in graph(src) {
+        for t in to {
+            if let (Some(a), Some(b)) = (floor(&m), floor(&t))
+                && b > a
+            {
+                back.push((m.clone(), t));
+            }
+        }
+    }
+    back
+}
+
+#[test]
+fn every_folder_uses_only_the_folders_below_it() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let floors = floors(&src);
+    // The order is real: the contracts below what implements them, the composition on top.
+    let at = |m: &str| floors.iter().position(|f| f == m).unwrap();
+    assert!(at("interface") < at("physics") && at("physics") < at("run"));
+    assert!(at("metrics") < at("record") && at("run") < at("studies"));
+    assert!(at("studies") < at("cli"));
+    let back = back_arrows(&src);
+    assert!(
+        back.is_empty(),
+        "uses that run back up the floors ({}): {back:?}",
+        floors.join(" < ")
+    );
+}
+
+#[test]
+fn the_floor_rule_finds_a_planted_back_arrow() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path();
+    for d in ["low", "high"] {
+        std::fs::create_dir(src.join(d)).unwrap();
+    }
+    std::fs::write(src.join("lib.rs"), "pub mod low;\npub mod high;\n").unwrap();
+    std::fs::write(src.join("low/mod.rs"), "pub mod a;\n").unwrap();
+    std::fs::write(src.join("high/mod.rs"), "pub mod b;\n").unwrap();
+    std::fs::write(
+        src.join("high/b.rs"),
+        "use crate::low::a::A;\npub struct B(A);\n",
+    )
+    .unwrap();
+    std::fs::write(src.join("low/a.rs"), "pub struct A;\n").unwrap();
+    assert!(back_arrows(src).is_empty());
+    // The lower floor reaches up: no cycle, but an arrow against the order.
+    std::fs::write(
+        src.join("low/a.rs"),
+        "pub struct A;\npub fn f(_: crate::high::b::B) {}\n",
+    )
+    .unwrap();
+    assert_eq!(
+        back_arrows(src),
+        [("low::a".to_owned(), "high::b".to_owned())]
+    );
+}
+
 #[test]
 fn no_module_of_the_library_uses_one_that_uses_it_back() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let edges = graph(&src);
     // The graph is real: the loop uses the plant trait, the physics plant implements it.
     assert!(
-        edges["run::closed_loop"].contains("run::plant") && edges["physics"].contains("run::plant")
+        edges["run::closed_loop"].contains("interface::plant")
+            && edges["physics"].contains("interface::plant")
     );
     if let Some(cycle) = find_cycle(&edges) {
         let path: Vec<&str> = cycle.iter().map(|m| name(m)).collect();
@@ -217,15 +296,4 @@ fn only_the_runner_and_the_probe_name_the_physics() {
         ["run::runner", "studies::probe"],
         "modules that know the physics"
     );
-}
-
-#[test]
-fn the_physics_knows_the_plant_interface_and_not_the_loop() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let edges = graph(&src);
-    for (m, to) in edges.iter().filter(|(m, _)| m.starts_with("physics")) {
-        for t in to.iter().filter(|t| t.starts_with("run")) {
-            assert_eq!(t, "run::plant", "{m} uses {t}");
-        }
-    }
 }

@@ -76,7 +76,7 @@ fn the_optimum_keeps_the_budget_and_the_task_and_its_e_k_is_eq_3s() {
     assert!((st.t_obj_tool.translation.vector - end.translation.vector).norm() < 1e-9);
     // e_K recomputed from Eq. 3 at the printed posture and K_J.
     let k_c = cartesian_stiffness(&st.j_rel, &k, None).unwrap();
-    let e_k = stiffness_error(&k_c, &s.k_desired().unwrap());
+    let e_k = stiffness_error(&k_c, &s.k_desired());
     assert!((e_k - o["e_K"].as_f64().unwrap()).abs() < 1e-12);
     // No worse than CMS alone, nor than the smaller budget.
     assert!(e_k < o["e_K_start"].as_f64().unwrap());

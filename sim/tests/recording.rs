@@ -347,17 +347,33 @@ fn an_own_controller_runs_through_the_runner_with_the_full_summary_and_recording
         None,
     )
     .unwrap();
-    let e_k = cdsim_controller::stiffness::stiffness_error(&k_c, &scenario.k_desired().unwrap());
+    let e_k = cdsim_controller::stiffness::stiffness_error(&k_c, &scenario.k_desired());
     assert!((summary.e_k_final - e_k).abs() < 1e-12);
-    assert!(summary.k_cms_final.iter().all(|k| k.is_nan()));
+    // What the controller does not report is absent, not faked: no common mode stiffnesses,
+    // no task-priority state (the joint-limit share), in the summary and the recording alike.
+    assert_eq!((summary.k_cms_initial, summary.k_cms_final), (None, None));
+    assert_eq!(summary.joint_limit_active_fraction, None);
+    let json = serde_json::to_value(&summary).unwrap();
+    for key in [
+        "k_cms_initial",
+        "k_cms_final",
+        "joint_limit_active_fraction",
+    ] {
+        assert!(
+            json.get(key).is_none(),
+            "{key} is in the summary: {}",
+            json[key]
+        );
+    }
+    assert!(json["time_series"].get("k_cms1").is_none());
     // Held still, out of contact: the physics part is there and quiet.
     let p = summary.physics.as_ref().unwrap();
     assert!(!p.success && p.first_contact_s.is_none());
     assert!(summary.measured_relative_pose_error_m < 1e-3);
-    // The summary reads back typed, NaN and all.
+    // The summary reads back typed, with what is absent still absent.
     let back: cdsim::run::Summary =
         serde_json::from_str(&serde_json::to_string(&summary).unwrap()).unwrap();
-    assert!(back.k_cms_final[0].is_nan() && back.e_k_final == summary.e_k_final);
+    assert!(back.k_cms_final.is_none() && back.e_k_final == summary.e_k_final);
     let chunks = chunks(&rrd);
     let entities: BTreeSet<String> = chunks.iter().map(|c| c.entity_path().to_string()).collect();
     for e in [
@@ -368,4 +384,8 @@ fn an_own_controller_runs_through_the_runner_with_the_full_summary_and_recording
     ] {
         assert!(entities.contains(e), "missing {e}");
     }
+    assert!(
+        !entities.contains("/metrics/k_cms1"),
+        "a k_cms series was faked"
+    );
 }

@@ -360,7 +360,8 @@ fn the_parquet_table_reads_back_equal_to_the_csv() {
     // what their extensions say, and the sweep's recording decodable with one series per variant.
     let files = cdsim::studies::plot::plot_dir(dir.path()).unwrap().files;
     let table = cdsim::studies::sweep::table::Table::of(&records).unwrap();
-    let curves = cdsim::studies::plot::curves(&table, "physics.friction");
+    let data = cdsim::studies::plot::data::data(&table, dir.path()).unwrap();
+    let curves = cdsim::studies::plot::data::curves(&data, "physics.friction");
     for (variant, points) in &curves {
         for p in points {
             let runs: Vec<&CaseRecord> = records

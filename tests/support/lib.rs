@@ -50,7 +50,7 @@ pub fn run_physics(
         .observer(observe)
         .execute(s)
         .unwrap_or_else(|e| panic!("{e}"));
-    assert!(summary.error.is_none(), "{:?}", summary.error);
+    assert!(summary.stop.completed(), "{:?}", summary.stop);
     summary
 }
 

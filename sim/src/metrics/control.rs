@@ -2,12 +2,13 @@
 //! time series. They describe the controller's state at each tick's `t_control`.
 
 use cdsim_controller::CellVector;
+use cdsim_controller::interface::TaskPriorityDiagnostics;
 use serde::Serialize;
 
 use crate::error::Error;
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::Sample;
 use crate::metrics::naturalness::PostureChange;
-use crate::run::observer::{Observer, Tick, TickOutput};
-use crate::run::plant::Sample;
 
 /// Sampled time series (at `rate_hz`).
 #[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
@@ -19,9 +20,18 @@ pub struct TimeSeries {
         deserialize_with = "crate::json_matrix::nan_as_null::list"
     )]
     pub e_k: Vec<f64>,
-    #[serde(deserialize_with = "crate::json_matrix::nan_as_null::list")]
+    /// The common mode stiffnesses; absent (empty) for a controller without them.
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "crate::json_matrix::nan_as_null::list"
+    )]
     pub k_cms1: Vec<f64>,
-    #[serde(deserialize_with = "crate::json_matrix::nan_as_null::list")]
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "crate::json_matrix::nan_as_null::list"
+    )]
     pub k_cms2: Vec<f64>,
 }
 
@@ -40,7 +50,8 @@ pub struct ControlMetrics {
     hold_until: f64,
     pub e_k_initial: f64,
     pub e_k_min: f64,
-    pub k_cms_initial: [f64; 2],
+    /// The controller's common mode stiffnesses at the start (`None`: it has none).
+    pub k_cms_initial: Option<[f64; 2]>,
     pub object_drift: f64,
     pub rel_m: f64,
     pub rel_rad: f64,
@@ -52,6 +63,8 @@ pub struct ControlMetrics {
     /// The commanded posture's change from the start (the springs' rest angles).
     pub commanded: PostureChange,
     pub limit_ticks: u64,
+    /// Ticks whose controller reported its task-priority state.
+    pub task_priority_ticks: u64,
     pub steps: u64,
     pub series: TimeSeries,
     pub warnings: Vec<String>,
@@ -68,7 +81,7 @@ impl ControlMetrics {
         sample_hz: f64,
         hold_until: f64,
         q0: CellVector,
-        k_cms0: [f64; 2],
+        k_cms0: Option<[f64; 2]>,
     ) -> Self {
         let sample_every = (rate_hz / sample_hz).round().max(1.0) as u64;
         Self {
@@ -86,6 +99,7 @@ impl ControlMetrics {
             measured_rad: 0.0,
             commanded: PostureChange::new(q0),
             limit_ticks: 0,
+            task_priority_ticks: 0,
             steps: 0,
             series: TimeSeries {
                 rate_hz: rate_hz / sample_every as f64,
@@ -100,7 +114,7 @@ impl ControlMetrics {
 
     /// End-of-run warnings: joint-limit saturation.
     pub fn final_warnings(&self) -> Vec<String> {
-        let share = self.limit_active_fraction();
+        let share = self.limit_active_fraction().unwrap_or(0.0);
         if share > LIMIT_WARNING_SHARE {
             vec![format!(
                 "a joint limit shaped the motion in {:.0} % of the ticks: the posture saturates",
@@ -111,13 +125,10 @@ impl ControlMetrics {
         }
     }
 
-    /// Share of the ticks in which a joint limit shaped the motion.
-    pub fn limit_active_fraction(&self) -> f64 {
-        if self.steps > 0 {
-            self.limit_ticks as f64 / self.steps as f64
-        } else {
-            0.0
-        }
+    /// Share of the ticks in which a joint limit shaped the motion; `None` when the controller
+    /// reported no task-priority state (it has no joint-limit handling to report on).
+    pub fn limit_active_fraction(&self) -> Option<f64> {
+        (self.task_priority_ticks > 0).then(|| self.limit_ticks as f64 / self.steps as f64)
     }
 
     /// Records one tick's output, computed from the state at `t`.
@@ -147,7 +158,6 @@ impl ControlMetrics {
         self.measured_m = self.measured_m.max(mm);
         self.measured_rad = self.measured_rad.max(measured.fixed_rows::<3>(3).norm());
         self.commanded.record(&out.command.q_cmd);
-        self.limit_ticks += u64::from(d.limit_active);
         if em > TRACKING_WARNING_M && !self.warned_tracking {
             self.warned_tracking = true;
             self.warnings.push(format!(
@@ -155,27 +165,38 @@ impl ControlMetrics {
                 em * 1e3
             ));
         }
-        if d.task_rank < 9 && !self.warned_rank {
-            self.warned_rank = true;
-            self.warnings.push(format!(
-                "t = {t:.3} s: [J_1; J_R] lost rank ({}): singular configuration, damped least squares",
-                d.task_rank
-            ));
-        }
-        if d.task_scale < 1.0 && !self.warned_speed {
-            self.warned_speed = true;
-            self.warnings.push(format!(
-                "t = {t:.3} s: the tasks alone exceed the joint speed cap; slowed by {:.2}",
-                d.task_scale
-            ));
+        if let Some(p) = &d.task_priority {
+            self.task_priority(t, p);
         }
         if self.steps.is_multiple_of(self.sample_every) {
             self.series.t.push(t);
             self.series.e_k.push(d.e_k);
-            self.series.k_cms1.push(out.k_cms[0]);
-            self.series.k_cms2.push(out.k_cms[1]);
+            if let Some([k1, k2]) = out.k_cms {
+                self.series.k_cms1.push(k1);
+                self.series.k_cms2.push(k2);
+            }
         }
         self.steps += 1;
+    }
+
+    /// What a task-priority controller reports: limit activity, rank and speed warnings.
+    fn task_priority(&mut self, t: f64, p: &TaskPriorityDiagnostics) {
+        self.task_priority_ticks += 1;
+        self.limit_ticks += u64::from(p.limit_active);
+        if p.task_rank < 9 && !self.warned_rank {
+            self.warned_rank = true;
+            self.warnings.push(format!(
+                "t = {t:.3} s: [J_1; J_R] lost rank ({}): singular configuration, damped least squares",
+                p.task_rank
+            ));
+        }
+        if p.task_scale < 1.0 && !self.warned_speed {
+            self.warned_speed = true;
+            self.warnings.push(format!(
+                "t = {t:.3} s: the tasks alone exceed the joint speed cap; slowed by {:.2}",
+                p.task_scale
+            ));
+        }
     }
 }
 

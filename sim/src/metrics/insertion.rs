@@ -6,9 +6,9 @@ use serde::Serialize;
 
 use super::regression::{FORCE_FLOOR_N, RegressionMetric};
 use crate::error::Error;
-use crate::run::events::EventKind;
-use crate::run::observer::{Observer, Tick, TickOutput};
-use crate::run::plant::{ContactReading, Sample};
+use crate::interface::events::EventKind;
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::{ContactReading, Sample};
 use crate::scenario::scene::Hole;
 
 /// The physics part of the summary.
@@ -30,7 +30,7 @@ pub struct InsertionSummary {
     pub jam_time_s: Option<f64>,
     pub jam_depth_m: Option<f64>,
     /// The jam was below μ·d, where Whitney's wedging condition holds (see
-    /// [`crate::run::events::EventKind::Jam`]).
+    /// [`crate::interface::events::EventKind::Jam`]).
     pub wedged: bool,
     /// Largest total contact force on the peg (N), on its 10 ms moving average (as the other
     /// peaks below).

@@ -19,8 +19,8 @@ use nalgebra::{Isometry3, Matrix6, Vector3};
 use serde::Serialize;
 
 use crate::error::Error;
-use crate::run::observer::{Observer, Tick, TickOutput};
-use crate::run::plant::Sample;
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::Sample;
 use crate::scenario::loaded::Scenario;
 
 /// Standard gravity (m/s²), along −z of the world.

@@ -32,6 +32,21 @@ fn urdf_error(path: &Path, message: String) -> Error {
     }
 }
 
+/// `robot` with its inertias in the world's units (rapier3d-urdf's `scale` scales lengths
+/// only).
+fn in_units(robot: &urdf_rs::Robot, units: &Units) -> urdf_rs::Robot {
+    let mut robot = robot.clone();
+    for link in &mut robot.links {
+        let i = &mut link.inertial.inertia;
+        for v in [
+            &mut i.ixx, &mut i.ixy, &mut i.ixz, &mut i.iyy, &mut i.iyz, &mut i.izz,
+        ] {
+            *v = units.inertia(*v);
+        }
+    }
+    robot
+}
+
 /// Inserts one arm of `robot` into `world`: base fixed at `t_world_base`, joints at `q0`, no
 /// gravity (exact compensation), rapier's default joint damping replaced by the impedance's.
 pub fn load_arm(
@@ -52,18 +67,8 @@ pub fn load_arm(
         rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
         ..Default::default()
     };
-    // rapier3d-urdf's `scale` scales lengths only: the inertias are scaled here.
-    let mut robot_in_units = robot.clone();
-    for link in &mut robot_in_units.links {
-        let i = &mut link.inertial.inertia;
-        for v in [
-            &mut i.ixx, &mut i.ixy, &mut i.ixz, &mut i.iyy, &mut i.iyz, &mut i.izz,
-        ] {
-            *v = units.inertia(*v);
-        }
-    }
     let loaded = UrdfRobot::from_robot(
-        &robot_in_units,
+        &in_units(robot, units),
         options,
         urdf_path.parent().unwrap_or(Path::new(".")),
     );
@@ -116,11 +121,29 @@ pub fn load_arm(
         })?;
         links[i] = id.id;
     }
+    let dofs = place_at(world, root.multibody, &links, q0);
+    Ok(ArmHandles {
+        multibody: root.multibody,
+        links,
+        dofs,
+        bodies,
+        flange,
+    })
+}
+
+/// Sets the arm's joints `links` to `q0` (after the first forward kinematics has collapsed the
+/// fixed root's free DoFs) with rapier's default damping removed (the impedance sets it every
+/// tick); the generalised-coordinate index of each joint.
+fn place_at(
+    world: &mut PhysicsWorld,
+    multibody: MultibodyIndex,
+    links: &[usize; ARM_DOF],
+    q0: &[f64],
+) -> [usize; ARM_DOF] {
     let (bodies_set, mbs) = (&mut world.bodies, &mut world.multibody_joints);
     let mb = mbs
-        .get_multibody_mut(root.multibody)
+        .get_multibody_mut(multibody)
         .expect("the multibody of a link exists");
-    // The first forward kinematics collapses the fixed root's free DoFs.
     mb.forward_kinematics(bodies_set, true);
     let dofs: [usize; ARM_DOF] = std::array::from_fn(|i| {
         mb.link(links[i])
@@ -134,13 +157,6 @@ pub fn load_arm(
     mb.apply_displacements(&disp);
     mb.forward_kinematics(bodies_set, true);
     mb.update_rigid_bodies(bodies_set, true);
-    // Replace rapier's default 0.1 damping: the impedance sets it every tick.
     mb.damping_mut().fill(0.0);
-    Ok(ArmHandles {
-        multibody: root.multibody,
-        links,
-        dofs,
-        bodies,
-        flange,
-    })
+    dofs
 }

@@ -19,7 +19,7 @@ use cdsim_controller::interface::JointCommand;
 use cdsim_controller::{CellVector, DualArmCell};
 
 use crate::error::{Error, Result};
-use crate::run::plant::{ContactReading, Plant, PlantKind, Sample};
+use crate::interface::plant::{ContactReading, Plant, PlantKind, Sample};
 use crate::scenario::loaded::Scenario;
 use world::CellWorld;
 

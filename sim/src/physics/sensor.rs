@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::{ColliderHandle, PhysicsWorld};
 
 use super::units::Units;
-use crate::run::plant::{ContactPoint, Wrench};
+use crate::interface::plant::{ContactPoint, Wrench};
 
 /// The wrench on the peg from everything it touches over a physics step of length `h`, about the
 /// origin of `t_world_sensor`, in its frame; `points` is refilled with the contacts (world).

@@ -14,7 +14,7 @@ use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
 use super::units::{Units, mat3, rotation_matrix};
 use crate::error::{Error, Result};
-use crate::run::plant::ContactReading;
+use crate::interface::plant::ContactReading;
 use crate::scenario::PhysicsSpec;
 use crate::scenario::loaded::Scenario;
 use cdsim_controller::interface::JointCommand;

@@ -39,10 +39,10 @@ use nalgebra::Matrix3;
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
 use crate::error::{Error, Result};
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::Sample;
 use crate::metrics::insertion::{FilteredForces, ForceFilter};
-use crate::run::observer::{Observer, Tick, TickOutput};
-use crate::run::plant::Sample;
-use crate::run::summary::Summary;
+use crate::metrics::summary::Summary;
 use crate::scenario::loaded::Scenario;
 use crate::scenario::scene::Hole;
 use columns::{Columns, Now};
@@ -229,16 +229,18 @@ impl Recorder {
         let rel = &d.measured_relative_error;
         for (path, v) in [
             ("metrics/e_K", d.e_k),
-            ("metrics/k_cms1", out.k_cms[0]),
-            ("metrics/k_cms2", out.k_cms[1]),
             ("metrics/relative_error_m", rel.fixed_rows::<3>(0).norm()),
             ("metrics/relative_error_rad", rel.fixed_rows::<3>(3).norm()),
             ("metrics/object_drift_m", d.object_error.norm()),
         ] {
-            // A controller without common mode stiffnesses reports NaN: no series then.
             if !v.is_nan() {
                 self.scalars.push(path, now, [v]);
             }
+        }
+        // A controller without common mode stiffnesses has no such series.
+        if let Some([k1, k2]) = out.k_cms {
+            self.scalars.push("metrics/k_cms1", now, [k1]);
+            self.scalars.push("metrics/k_cms2", now, [k2]);
         }
         // One series per arm with 7 values: joints 1–7.
         let (q, k) = (out.command.q_cmd.as_slice(), out.command.k_joint.as_slice());
@@ -422,7 +424,7 @@ impl Recorder {
         for w in &summary.warnings {
             self.event(now, "WARN", w)?;
         }
-        if let Some(e) = &summary.error {
+        if let Some(e) = &summary.stop.error() {
             self.event(now, "ERROR", e)?;
         }
         self.flush()?;
@@ -439,7 +441,11 @@ impl Observer for Recorder {
         for e in tick.events {
             self.event(now, e.level(), &e.text())?;
         }
-        if out.diagnostics.limit_active && !self.saw_limit {
+        let limit_active = out
+            .diagnostics
+            .task_priority
+            .is_some_and(|p| p.limit_active);
+        if limit_active && !self.saw_limit {
             self.saw_limit = true;
             self.event(
                 now,

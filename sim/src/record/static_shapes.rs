@@ -54,6 +54,39 @@ pub fn log_static(rec: &RecordingStream, file: &Path, scenario: &Scenario) -> Re
             .with_colors([[255, 0, 0, 255], [0, 200, 0, 255], [0, 0, 255, 255]]);
     rec.log_static("world/object/axes", &axes).map_err(err)?;
     rec.log_static("world/tool/axes", &axes).map_err(err)?;
+    log_parts(rec, scenario).map_err(err)?;
+    // Colours are static; the shapes themselves are sent as columns.
+    rec.log_static(
+        "world/stiffness/desired",
+        &rerun::Ellipsoids3D::update_fields().with_colors([RED]),
+    )
+    .map_err(err)?;
+    rec.log_static(
+        "world/stiffness/realised",
+        &rerun::Ellipsoids3D::update_fields().with_colors([DARK]),
+    )
+    .map_err(err)?;
+    for plane in Plane::ALL {
+        rec.log_static(
+            format!("ellipses/{}/realised", plane.name()),
+            &rerun::LineStrips2D::update_fields().with_colors([DARK]),
+        )
+        .map_err(err)?;
+    }
+    rec.log_static(
+        "world/contacts",
+        &rerun::Arrows3D::update_fields().with_colors([ORANGE]),
+    )
+    .map_err(err)?;
+    rec.log_static(
+        "world/ft",
+        &rerun::Arrows3D::update_fields().with_colors([BLUE]),
+    )
+    .map_err(err)
+}
+
+/// The block where it physically is (`task.hole_*_error` off Σ_obj) and the peg on the tool.
+fn log_parts(rec: &RecordingStream, scenario: &Scenario) -> rerun::RecordingStreamResult<()> {
     let s = &scenario.spec();
     // The block where it physically is (`task.hole_*_error` off Σ_obj).
     let t_obj_hole = scenario.hole().t_obj_hole;
@@ -72,8 +105,7 @@ pub fn log_static(rec: &RecordingStream, file: &Path, scenario: &Scenario) -> Re
         )
         .with_quaternions(pieces.iter().map(|p| quat(&p.pose.rotation)))
         .with_colors([BLOCK]),
-    )
-    .map_err(err)?;
+    )?;
     let peg = scene::peg_shape(&s.peg);
     let centre = peg.t_tool_centre.translation.vector;
     match peg.profile {
@@ -107,35 +139,6 @@ pub fn log_static(rec: &RecordingStream, file: &Path, scenario: &Scenario) -> Re
             .with_colors([PEG]),
         ),
     }
-    .map_err(err)?;
-    // Colours are static; the shapes themselves are sent as columns.
-    rec.log_static(
-        "world/stiffness/desired",
-        &rerun::Ellipsoids3D::update_fields().with_colors([RED]),
-    )
-    .map_err(err)?;
-    rec.log_static(
-        "world/stiffness/realised",
-        &rerun::Ellipsoids3D::update_fields().with_colors([DARK]),
-    )
-    .map_err(err)?;
-    for plane in Plane::ALL {
-        rec.log_static(
-            format!("ellipses/{}/realised", plane.name()),
-            &rerun::LineStrips2D::update_fields().with_colors([DARK]),
-        )
-        .map_err(err)?;
-    }
-    rec.log_static(
-        "world/contacts",
-        &rerun::Arrows3D::update_fields().with_colors([ORANGE]),
-    )
-    .map_err(err)?;
-    rec.log_static(
-        "world/ft",
-        &rerun::Arrows3D::update_fields().with_colors([BLUE]),
-    )
-    .map_err(err)
 }
 
 /// One URDF collision primitive at `origin` in its link's frame.

@@ -12,21 +12,22 @@
 
 use std::time::Instant;
 
-use cdsim_controller::controller::{CdsController, Diagnostics, Mode};
-use cdsim_controller::interface::{Controller, JointCommand};
+use cdsim_controller::controller::{CdsController, Mode};
+use cdsim_controller::interface::{Controller, Diagnostics, JointCommand};
 use cdsim_controller::stiffness::symvec::sym_vec;
 use cdsim_controller::stiffness::{cartesian_stiffness, stiffness_error};
 use cdsim_controller::task_priority::relative_pose_error;
 use cdsim_controller::{CellVector, DualArmCell, Matrix6};
 
 use crate::error::{Error, Result};
+use crate::interface::events::{Event, InsertionEvents};
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::{Plant, PlantKind, Sample};
+use crate::interface::stop::{Stage, Stop};
 use crate::metrics::control::ControlMetrics;
 use crate::metrics::insertion::InsertionMetrics;
 use crate::metrics::naturalness::Naturalness;
-use crate::run::events::{Event, InsertionEvents};
-use crate::run::observer::{Observer, Tick, TickOutput};
-use crate::run::plant::{Plant, Sample};
-use crate::run::summary::{FinalState, RunInfo, Stop, Summary};
+use crate::metrics::summary::{FinalState, RunInfo, Summary};
 use crate::scenario::loaded::Scenario;
 use crate::scenario::scene::TipState;
 use crate::scenario::trajectory::InsertionTrajectory;
@@ -41,7 +42,8 @@ pub struct Run {
     pub q0: CellVector,
     /// The joint stiffness at the start, as the paper's controller starts in `mode`.
     pub k_joint0: CellVector,
-    /// The common mode stiffnesses fitted to the start.
+    /// The paper's common mode stiffnesses fitted to the start (where it starts, and what the
+    /// summary reports before the first tick).
     pub k_cms0: [f64; 2],
     /// The tool's relative trajectory in Σ_obj (the nominal hole).
     pub trajectory: InsertionTrajectory,
@@ -73,11 +75,12 @@ pub struct LoopState {
     name: String,
     measured: Sample,
     tip: Option<TipState>,
-    plant_kind: crate::run::plant::PlantKind,
+    plant_kind: PlantKind,
     started: Instant,
     stop: Stop,
-    error: Option<String>,
     last: Option<TickOutput>,
+    /// The controller's common mode stiffnesses before its first tick.
+    k_cms_start: Option<[f64; 2]>,
     asked_ignored: bool,
     step: u64,
     ended: bool,
@@ -109,24 +112,30 @@ impl LoopState {
         &self.events
     }
 
-    /// Ends a run that has not ended at `t` for `e`, as an observer's error does (an
-    /// interruption is [`Stop::Interrupted`]).
-    pub fn end(&mut self, e: Error, t: f64) {
+    /// How the run ended (`Completed` while it goes on).
+    pub fn stop(&self) -> &Stop {
+        &self.stop
+    }
+
+    /// Ends a run that has not ended yet with `stop`; a run that has ended keeps how it ended.
+    pub fn end(&mut self, stop: Stop) {
         if !self.ended {
-            self.fail(e, t);
+            self.stop = stop;
+            self.ended = true;
         }
     }
 
-    fn fail(&mut self, e: Error, t: f64) {
-        self.error = Some(format!("at t = {t:.4} s: {e}"));
-        self.stop = match e {
+    /// An observer's error at `t`: an interruption (the signal watch is an observer) or a
+    /// failure.
+    fn observer_failed(&mut self, e: Error, t: f64) {
+        self.end(match e {
             Error::Interrupted { signal } => Stop::Interrupted { t, signal },
             e => Stop::Failed {
                 t,
+                during: Stage::Observer,
                 cause: e.to_string(),
             },
-        };
-        self.ended = true;
+        });
     }
 }
 
@@ -139,7 +148,7 @@ impl Run {
         if let Some(mode) = mode {
             config.mode = mode;
         }
-        let k_desired = scenario.k_desired()?;
+        let k_desired = scenario.k_desired();
         let q0 = scenario.start_configuration(&cell)?;
         let state = cell.state(&q0);
         let trajectory = scenario.trajectory(&state.t_obj_tool);
@@ -178,7 +187,7 @@ impl Run {
 
     /// Runs the loop on `plant` with `controller`, every tick shown to `observers` in order.
     /// Stops early on a controller, command, plant or observer error, which the summary then
-    /// reports ([`Summary::stop`], [`Summary::error`]).
+    /// reports ([`Summary::stop`]).
     pub fn execute(
         &mut self,
         plant: &mut dyn Plant,
@@ -202,7 +211,7 @@ impl Run {
                 task.sample_rate_hz,
                 task.hold,
                 start.q,
-                self.k_cms0,
+                controller.k_cms(),
             ),
             naturalness: Naturalness::new(&self.scenario, start.q),
             insertion: start
@@ -218,8 +227,8 @@ impl Run {
             plant_kind: plant.kind(),
             started: Instant::now(),
             stop: Stop::Completed,
-            error: None,
             last: None,
+            k_cms_start: controller.k_cms(),
             asked_ignored: false,
             step: 0,
             ended: self.steps == 0,
@@ -228,7 +237,7 @@ impl Run {
 
     /// One tick: the controller reads the last sample, its command goes to the plant, the events
     /// are detected and the observers see it. False once the run has ended (every tick ran, or
-    /// an error stopped it: the summary says which).
+    /// something stopped it: [`LoopState::stop`] says what).
     pub fn tick(
         &self,
         state: &mut LoopState,
@@ -239,86 +248,83 @@ impl Run {
         if state.ended {
             return false;
         }
-        let s = state;
-        let dt = self.dt();
-        let step = s.step;
-        let t_control = step as f64 * dt;
-        // A controller that panics ends the run like one that errs: the summary and the
-        // recording so far are kept.
-        let ticked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            controller.tick(&s.measured.measurement(t_control))
-        }))
-        .unwrap_or_else(|panic| {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "a panic".into());
-            Err(cdsim_controller::Error::Invalid {
-                field: "controller".into(),
-                message: format!("it panicked: {what}"),
-            })
-        });
-        let command = match ticked.map_err(|e| e.to_string()).and_then(|c| {
-            c.check(&self.effort_limits)
-                .map(|()| c)
-                .map_err(|e| e.to_string())
-        }) {
-            Ok(command) => command,
-            Err(e) => {
-                s.error = Some(format!("controller at t = {t_control:.4} s: {e}"));
-                s.stop = Stop::Failed {
-                    t: t_control,
-                    cause: e,
-                };
-                s.ended = true;
-                return false;
-            }
+        let t_control = state.step as f64 * self.dt();
+        match self.advance(state, plant, controller, t_control) {
+            Ok(()) => self.observe(state, controller, observers),
+            Err(stop) => state.end(stop),
+        }
+        !state.ended
+    }
+
+    /// The controller's command, checked, and the plant's step: the tick's output and sample
+    /// kept in `s`, or how the run ends.
+    fn advance(
+        &self,
+        s: &mut LoopState,
+        plant: &mut dyn Plant,
+        controller: &mut dyn Controller,
+        t_control: f64,
+    ) -> Result<(), Stop> {
+        let failed = |during, cause: String| Stop::Failed {
+            t: t_control,
+            during,
+            cause,
         };
+        let command = tick_guarded(controller, &s.measured.measurement(t_control))
+            .and_then(|c| c.check(&self.effort_limits).map(|()| c))
+            .map_err(|e| failed(Stage::Controller, e.to_string()))?;
         let out = TickOutput {
             command,
-            k_cms: controller.k_cms().unwrap_or([f64::NAN; 2]),
+            k_cms: controller.k_cms(),
             diagnostics: match controller.diagnostics() {
                 Some(d) => *d,
                 None => self.assess(&command, &s.measured, t_control),
             },
             reported: controller.diagnostics().is_some(),
         };
-        let sample = match plant.advance(&out.command, dt) {
-            Ok(sample) => sample,
-            Err(e) => {
-                let name = s.plant_kind.name();
-                s.error = Some(format!("{name} plant at t = {t_control:.4} s: {e}"));
-                s.stop = match e {
-                    Error::Diverged(cause) => Stop::Diverged {
-                        t: t_control,
-                        cause,
-                    },
-                    e => Stop::Failed {
-                        t: t_control,
-                        cause: e.to_string(),
-                    },
-                };
-                s.ended = true;
-                return false;
-            }
-        };
+        let sample = plant
+            .advance(&out.command, self.dt())
+            .map_err(|e| match e {
+                Error::Diverged(cause) => Stop::Diverged {
+                    t: t_control,
+                    cause,
+                },
+                e => failed(Stage::Plant, format!("{} plant: {e}", s.plant_kind.name())),
+            })?;
         s.asked_ignored |=
             out.command.damping_ratio.is_some() || out.command.tau_ff != CellVector::zeros();
         s.last = Some(out);
-        let t = t_control + dt;
+        let t = t_control + self.dt();
         let tip = s.detector.tip(sample);
         s.tip = Some(tip);
         s.events.clear();
         s.detector.detect(t_control, t, sample, &tip, &mut s.events);
+        s.measured.clone_from(sample);
+        Ok(())
+    }
+
+    /// Every observer sees the tick `advance` made; the run ends after its last tick or at an
+    /// observer's error.
+    fn observe(
+        &self,
+        s: &mut LoopState,
+        controller: &dyn Controller,
+        observers: &mut [&mut dyn Observer],
+    ) {
+        let step = s.step;
+        let t_control = step as f64 * self.dt();
+        let t = t_control + self.dt();
         s.reports.clear();
         let reports = &mut s.reports;
         controller.report(&mut |key, value| reports.push((key, value)));
+        let Some(out) = s.last.as_ref() else {
+            return;
+        };
         let tick = Tick {
             step,
             t_control,
             t,
-            tip,
+            tip: s.tip.unwrap_or_else(|| s.detector.tip(&s.measured)),
             events: &s.events,
             controller: &s.name,
             reports: &s.reports,
@@ -328,24 +334,17 @@ impl Run {
             Some(&mut s.naturalness),
             s.insertion.as_mut().map(|m| m as &mut dyn Observer),
         ];
-        let mut failed = None;
-        for o in builtin
+        let failed = builtin
             .into_iter()
             .flatten()
             .chain(observers.iter_mut().map(|o| &mut **o))
-        {
-            if let Err(e) = o.observe(&tick, &out, sample) {
-                failed = Some(e);
-                break;
-            }
-        }
-        s.measured.clone_from(sample);
+            .find_map(|o| o.observe(&tick, out, &s.measured).err());
         s.step += 1;
-        s.ended = s.step >= self.steps;
         if let Some(e) = failed {
-            s.fail(e, t);
+            s.observer_failed(e, t);
+        } else if s.step >= self.steps {
+            s.end(Stop::Completed);
         }
-        !s.ended
     }
 
     /// The summary of the loop as it ended (or as far as it got).
@@ -369,10 +368,16 @@ impl Run {
             &s.control,
             s.naturalness.summary(),
             s.insertion.map(|m| m.summary),
-            &self.final_state(s.last.as_ref()),
+            &self.final_state(s.last.as_ref(), s.k_cms_start),
             s.stop,
-            s.error,
         );
+        // A controller driven from outside (Python's loop of the paper's controller) reports its
+        // common mode stiffnesses with its first command, not before: it started from the
+        // paper's fitted start (only the paper's controller hands them back), so that is its
+        // start value.
+        if summary.k_cms_initial.is_none() && summary.k_cms_final.is_some() {
+            summary.k_cms_initial = Some(self.k_cms0);
+        }
         if let Some(what) = plant.ignores().filter(|_| s.asked_ignored) {
             summary
                 .warnings
@@ -385,7 +390,7 @@ impl Run {
     /// Eq. 3 with the commanded K_J at the measured joints (K_c, e_K against K_des), and the task
     /// errors of the measured poses — the object against where it started, the tool against the
     /// task's trajectory at `t`. What only the controller knows (task rank and conditions, limit
-    /// activity) reads as nominal: rank 9, conditions NaN, no limit.
+    /// activity) is not guessed: `task_priority` is `None`.
     pub fn assess(&self, command: &JointCommand, measured: &Sample, t: f64) -> Diagnostics {
         let state = self.cell.state(&measured.q);
         let k_c =
@@ -397,25 +402,24 @@ impl Run {
             k_c,
             e_k: stiffness_error(&k_c, &self.k_desired),
             e_s: sym_vec(&(self.k_desired - k_c)),
-            task_rank: 9,
-            task_condition: f64::NAN,
-            stiffness_condition: f64::NAN,
             object_error: self.object_position - obj.translation.vector,
             relative_error: relative,
             measured_relative_error: relative,
-            null_scale: 1.0,
-            task_scale: 1.0,
-            limit_active: false,
-            cms_saturated: false,
+            task_priority: None,
         }
     }
 
     /// The stiffness state the summary reports at the end: the last command (its rest angles
-    /// and K_J; the start when no tick ran), K_c of Eq. 3 there and its e_K.
-    pub fn final_state(&self, last: Option<&TickOutput>) -> FinalState {
+    /// and K_J; the start when no tick ran, with the controller's `k_cms_start`), K_c of Eq. 3
+    /// there and its e_K.
+    pub fn final_state(
+        &self,
+        last: Option<&TickOutput>,
+        k_cms_start: Option<[f64; 2]>,
+    ) -> FinalState {
         let (q, k_joint, k_cms) = match last {
             Some(o) => (o.command.q_cmd, o.command.k_joint, o.k_cms),
-            None => (self.q0, self.k_joint0, self.k_cms0),
+            None => (self.q0, self.k_joint0, k_cms_start),
         };
         let state = self.cell.state(&q);
         let k_c = cartesian_stiffness(&state.j_rel, &k_joint, None).unwrap_or(Matrix6::zeros());
@@ -429,6 +433,27 @@ impl Run {
             t_world_tool: state.t_world_tool,
         }
     }
+}
+
+/// The controller's tick; a controller that panics fails like one that errs, so the summary and
+/// the recording so far are kept.
+fn tick_guarded(
+    controller: &mut dyn Controller,
+    m: &cdsim_controller::interface::Measurement,
+) -> cdsim_controller::Result<JointCommand> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| controller.tick(m))).unwrap_or_else(
+        |panic| {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic".into());
+            Err(cdsim_controller::Error::Invalid {
+                field: "controller".into(),
+                message: format!("it panicked: {what}"),
+            })
+        },
+    )
 }
 
 /// The largest force the springs can plausibly press the peg with (N): the stiffest

@@ -8,6 +8,7 @@ use cdsim_controller::interface::Controller;
 use cdsim_controller::spiral::{SpiralParams, SpiralSearch, SpiralStiffness};
 
 use crate::error::{Error, Result};
+use crate::run::closed_loop::Run;
 use crate::run::paper::PaperController;
 use crate::scenario::loaded::Scenario;
 
@@ -152,6 +153,24 @@ impl Registry {
             }
         }
         Ok(())
+    }
+
+    /// The scenario at `path`, refused as `cdsim run` refuses it before its first tick, so that
+    /// every command (inspect, report, bless, check, compare, a sweep's cases, …) refuses the
+    /// same file the same way before it starts: the file and its URDF ([`Scenario::load`]), and
+    /// [`Registry::admit`].
+    pub fn load(&self, path: impl AsRef<std::path::Path>) -> Result<Scenario> {
+        let s = Scenario::load(path)?;
+        self.admit(&s)?;
+        Ok(s)
+    }
+
+    /// What a run checks of a loaded scenario before its first tick: the start the paper's
+    /// controller plans from ([`Run::new`]: K_des, the start configuration) and the controller
+    /// kind with its own table, built once and let go.
+    pub fn admit(&self, scenario: &Scenario) -> Result<()> {
+        Run::new(scenario, None)?;
+        self.build(scenario, None).map(drop)
     }
 
     /// The controller `scenario` names, built from its parameter table; `mode` overrides the

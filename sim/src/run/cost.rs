@@ -11,7 +11,7 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::run::plant::PlantKind;
+use crate::interface::plant::PlantKind;
 use crate::scenario::loaded::Scenario;
 use crate::scenario::scene;
 

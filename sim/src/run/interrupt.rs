@@ -9,8 +9,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use signal_hook::consts::{SIGINT, SIGTERM};
 
 use crate::error::{Error, Result, Signal};
-use crate::run::observer::{Observer, Tick, TickOutput};
-use crate::run::plant::Sample;
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::Sample;
 
 /// Watches for SIGINT and SIGTERM once installed.
 #[derive(Clone, Debug)]

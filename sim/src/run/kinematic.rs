@@ -6,7 +6,7 @@ use cdsim_controller::interface::JointCommand;
 use cdsim_controller::{CellVector, DualArmCell};
 
 use crate::error::Error;
-use crate::run::plant::{Plant, PlantKind, Sample};
+use crate::interface::plant::{Plant, PlantKind, Sample};
 
 /// Exact integration of the commands: the measured angles are the commanded ones.
 #[derive(Clone, Debug)]

@@ -1,26 +1,21 @@
-//! One run of a scenario: the closed loop ([`closed_loop`]) over a plant ([`plant`]:
-//! [`kinematic`] or the physics), a controller (chosen by kind from a [`controllers::Registry`]; [`paper`] is the paper's) and observers
-//! ([`observer`]: the metrics, the recorder, [`progress`], [`interrupt`]); the insertion
-//! [`events`]; the [`summary`]; and [`runner`], the one entry
-//! every command runs a scenario through, with its [`cost`] limit.
+//! The composition root of a run: [`runner`] builds a plant ([`kinematic`] or the physics), a
+//! controller (chosen by kind from a [`controllers::Registry`]; [`paper`] is the paper's), the
+//! recorder and the observers ([`progress`], [`interrupt`], the [`cost`] limit) from a scenario,
+//! and [`closed_loop`] runs them tick by tick. The contracts they meet in are in
+//! [`crate::interface`]; the summary is [`crate::metrics::summary`].
 
 pub mod closed_loop;
 pub mod controllers;
 pub mod cost;
-pub mod events;
 pub mod interrupt;
 pub mod kinematic;
-pub mod observer;
 pub mod paper;
-pub mod plant;
 pub mod progress;
 pub mod runner;
-pub mod summary;
 
+pub use crate::interface::{Observer, Plant, PlantKind, Sample, Stop, Tick};
+pub use crate::metrics::Summary;
 pub use closed_loop::Run;
 pub use controllers::{Registration, Registry};
-pub use observer::{Observer, Tick};
 pub use paper::PaperController;
-pub use plant::{Plant, Sample};
-pub use runner::{PlantKind, RunJob};
-pub use summary::{Stop, Summary};
+pub use runner::{RunJob, Running};

@@ -3,8 +3,8 @@
 //! tool on the insertion trajectory, the desired stiffness K_des.
 
 use cdsim_controller::Matrix6;
-use cdsim_controller::controller::{CdsController, ControlInput, ControlOutput, Diagnostics, Mode};
-use cdsim_controller::interface::{Controller, JointCommand, Measurement};
+use cdsim_controller::controller::{CdsController, ControlInput, ControlOutput, Mode};
+use cdsim_controller::interface::{Controller, Diagnostics, JointCommand, Measurement};
 use nalgebra::Vector3;
 
 use crate::error::{Error, Result};
@@ -47,7 +47,7 @@ impl PaperController {
             cds,
             trajectory: scenario.trajectory(&state.t_obj_tool),
             object_position: state.t_world_obj.translation.vector,
-            k_desired: scenario.k_desired()?,
+            k_desired: scenario.k_desired(),
             target_offset: Vector3::zeros(),
             last: None,
         })

@@ -5,8 +5,8 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::Result;
-use crate::run::observer::{Observer, Tick, TickOutput};
-use crate::run::plant::Sample;
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::Sample;
 
 /// A progress bar over a run of `steps` ticks (on stderr; hidden when it is not a terminal).
 pub struct Progress {

@@ -19,6 +19,12 @@ use cdsim_controller::controller::Mode;
 use cdsim_controller::interface::Controller;
 
 use crate::error::{Error, Result};
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::Plant;
+pub use crate::interface::plant::PlantKind;
+use crate::interface::plant::Sample;
+use crate::interface::stop::{Signal, Stop};
+use crate::metrics::summary::Summary;
 use crate::physics::PhysicsPlant;
 use crate::record::{Recorder, RecorderOptions};
 use crate::run::closed_loop::{LoopState, Run};
@@ -26,13 +32,8 @@ use crate::run::controllers::Registry;
 use crate::run::cost::{DEFAULT_MAX_MINUTES, RunCost};
 use crate::run::interrupt::Interrupt;
 use crate::run::kinematic::KinematicPlant;
-use crate::run::observer::{Observer, Tick, TickOutput};
 use crate::run::paper::PaperController;
-use crate::run::plant::Plant;
-pub use crate::run::plant::PlantKind;
-use crate::run::plant::Sample;
 use crate::run::progress::Progress;
-use crate::run::summary::Summary;
 use crate::scenario::loaded::Scenario;
 
 /// A run to make: the plant, the controller, what to write and watch. Build it with the
@@ -377,11 +378,23 @@ impl<'a> Running<'a> {
         self.controller.as_mut()
     }
 
-    /// Ends the run now, as a signal or an observer's error would (`e` says why; a run that
-    /// has ended keeps how it ended).
-    pub fn stop(&mut self, e: Error) {
-        let t = self.state.step() as f64 * self.run.dt();
-        self.state.end(e, t);
+    /// The simulated time the run has reached (s).
+    pub fn t(&self) -> f64 {
+        self.state.step() as f64 * self.run.dt()
+    }
+
+    /// Ends the run now as `signal` would (a run that has ended keeps how it ended).
+    pub fn interrupt(&mut self, signal: Signal) {
+        let t = self.t();
+        self.state.end(Stop::Interrupted { t, signal });
+    }
+
+    /// Ends the run now at the caller's word ([`Stop::Closed`]) and gives its summary; a run
+    /// that has ended keeps how it ended.
+    pub fn close(mut self) -> Result<Summary> {
+        let t = self.t();
+        self.state.end(Stop::Closed { t });
+        self.finish()
     }
 
     /// The summary (written where the job said), the recording closed.
@@ -411,11 +424,12 @@ pub fn build_plant(kind: PlantKind, run: &Run) -> Result<Box<dyn Plant>> {
 /// mean nothing for a partial run: baselines, converge, probes), naming what stopped it.
 pub fn completed(job: RunJob<'_>, scenario: &Scenario, what: &str) -> Result<Summary> {
     let s = job.execute(scenario)?;
-    match &s.error {
-        Some(e) => Err(Error::Request {
+    if s.stop.completed() {
+        Ok(s)
+    } else {
+        Err(Error::Request {
             path: scenario.path.clone(),
-            message: format!("the {what} run stopped early: {e}"),
-        }),
-        None => Ok(s),
+            message: format!("the {what} run stopped early: {}", s.stop),
+        })
     }
 }

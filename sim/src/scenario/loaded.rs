@@ -28,6 +28,8 @@ pub struct Scenario {
     pub robot: urdf_rs::Robot,
     /// The controller's chain `cell.base_link` → `cell.flange_link` of that URDF.
     pub chain: SerialChain,
+    /// K_des from `[stiffness]`, checked symmetric positive definite at load.
+    k_des: Matrix6,
 }
 
 impl Scenario {
@@ -82,6 +84,18 @@ impl Scenario {
                 ),
             }
         })?;
+        Self::checked(spec, table, self.path.clone())
+    }
+
+    /// The same scenario with a typed edit of its tables, loaded and checked as a file would
+    /// be: how the code itself varies a scenario (the baselines' entries and perturbed starts,
+    /// the comparison's profiles, the probes, converge's settings). A user's dotted paths go
+    /// through [`Scenario::with`].
+    pub fn edited(&self, edit: impl FnOnce(&mut ScenarioSpec)) -> Result<Scenario> {
+        let mut spec = self.spec.clone();
+        edit(&mut spec);
+        let table = toml::Table::try_from(&spec)
+            .map_err(|e| Error::serialise(&self.path, "the edited scenario", e))?;
         Self::checked(spec, table, self.path.clone())
     }
 
@@ -143,12 +157,17 @@ impl Scenario {
                 }
             }
         }
+        let k_des = spec.stiffness.matrix().map_err(|cause| Error::Field {
+            path: path.clone(),
+            cause,
+        })?;
         Ok(Self {
             path,
             spec,
             table,
             robot,
             chain,
+            k_des,
         })
     }
 
@@ -170,12 +189,10 @@ impl Scenario {
         }
     }
 
-    /// K_cd from `[stiffness]`, checked symmetric positive definite.
-    pub fn k_desired(&self) -> Result<Matrix6> {
-        self.spec.stiffness.matrix().map_err(|cause| Error::Field {
-            path: self.path.clone(),
-            cause,
-        })
+    /// K_des from `[stiffness]` (Σ_obj), symmetric positive definite: checked at load, so this
+    /// cannot fail.
+    pub fn k_desired(&self) -> Matrix6 {
+        self.k_des
     }
 
     /// The initial configuration `[q_A; q_B]`.

@@ -140,7 +140,7 @@ pub struct ToolSpec {
 
 /// `[stiffness]`: the desired Cartesian stiffness K_cd of the tool relative to the object, in
 /// Σ_obj. Either `matrix` (full 6×6, symmetric positive definite) or the two diagonals.
-#[derive(Clone, Debug, Deserialize, Serialize)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct StiffnessSpec {
     /// Diagonal of the translational block, N/m.
@@ -200,8 +200,9 @@ impl Default for TaskSpec {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsSpec {
-    /// Physics steps per control tick (each with one solver iteration). 1: the peaks of forces and
-    /// the impulse are within 1.7 % of 16 substeps' (4 substeps: within 4.3 %), `cdsim converge`.
+    /// Physics steps per control tick (each with one solver iteration). 1: the force peaks are
+    /// within 1.0 % of 16 substeps' and the impulse within 2.7 % (`cdsim converge`, the table in
+    /// docs/physics.md).
     pub substeps: usize,
     /// Damping ratio ζ of the joint impedance (the paper's D_i). A negative value is accepted
     /// and is unstable on purpose: it exists to exercise the divergence handling.

@@ -10,6 +10,7 @@
 use std::io::Write;
 use std::time::Instant;
 
+use cdsim_controller::controller::Mode;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
@@ -45,11 +46,18 @@ impl Knob {
 
     /// `scenario` with this setting at `v`, checked.
     fn apply(self, scenario: &Scenario, v: f64) -> Result<Scenario> {
-        let value = match self {
-            Knob::Substeps => toml::Value::Integer(v as i64),
-            _ => toml::Value::Float(v),
-        };
-        scenario.with(&[(self.field(), value)])
+        if self == Knob::Substeps && !(v >= 1.0 && v.fract() == 0.0) {
+            return Err(Error::Request {
+                path: scenario.path.clone(),
+                message: format!("{}: {v} is not a whole number ≥ 1", self.field()),
+            });
+        }
+        scenario.edited(|s| match self {
+            Knob::Substeps => s.physics.substeps = v as usize,
+            Knob::PredictionDistance => s.physics.prediction_distance = v,
+            Knob::ActiveContactDistance => s.physics.active_contact_distance = v,
+            Knob::ContactFrequency => s.physics.contact_frequency_hz = v,
+        })
     }
 }
 
@@ -98,7 +106,56 @@ pub struct Row {
     pub wall_time_s: f64,
 }
 
+/// The head of the study's markdown table.
+pub const HEADER: &str = "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | probe-stiffness error | F/T vs K_c·Δx | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|";
+
 impl Row {
+    /// One run of `s` at `knob = value`: its contact metrics and the two probes of Eq. 3 (the
+    /// force deviation is set once the setting's finest value has run).
+    fn measure(s: &Scenario, mode: Mode, knob: Knob, value: f64) -> Result<Row> {
+        let t0 = Instant::now();
+        let p = run_physics(s, mode)?.physics.unwrap_or_default();
+        let wall_time_s = t0.elapsed().as_secs_f64();
+        let probe_error = probe::probe_stiffness(s, 0.0, &Default::default())?.relative_error;
+        let pressed_error = probe::pressed_on_the_bottom(s)?.relative_error;
+        Ok(Row {
+            knob,
+            value,
+            success: p.success,
+            peak_contact_force_n: p.peak_contact_force_n,
+            peak_lateral_force_n: p.peak_lateral_force_n,
+            peak_axial_force_n: p.peak_axial_force_n,
+            mean_contact_force_n: p.mean_contact_force_n,
+            contact_impulse_ns: p.contact_impulse_ns,
+            time_to_insert_s: p.time_to_insert_s,
+            max_force_deviation: f64::NAN,
+            probe_error,
+            pressed_error,
+            wall_time_s,
+        })
+    }
+
+    /// The row of the study's markdown table ([`HEADER`]).
+    pub fn markdown(&self) -> String {
+        let r = self;
+        format!(
+            "| `{}` | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.1} % | {:.2} % | {:.2} % | {:.1} |",
+            r.knob.field(),
+            r.value,
+            if r.success { "yes" } else { "no" },
+            r.peak_contact_force_n,
+            r.peak_lateral_force_n,
+            r.peak_axial_force_n,
+            r.mean_contact_force_n,
+            r.contact_impulse_ns,
+            r.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
+            100.0 * r.max_force_deviation,
+            100.0 * r.probe_error,
+            100.0 * r.pressed_error,
+            r.wall_time_s
+        )
+    }
+
     fn forces(&self) -> [f64; 5] {
         [
             self.peak_contact_force_n,
@@ -148,11 +205,7 @@ pub fn run(
     }
     let mut rows = Vec::new();
     write_json(&rows)?;
-    writeln!(
-        out,
-        "| setting | value | success | peak contact (N) | peak lateral (N) | peak axial (N) | mean (N) | impulse (N·s) | time to insert (s) | max force deviation | probe-stiffness error | F/T vs K_c·Δx | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-    )
-    .map_err(io)?;
+    writeln!(out, "{HEADER}").map_err(io)?;
 
     let total: usize = study.axes.iter().map(|(_, v)| v.len()).sum();
     let mut done = 0;
@@ -163,26 +216,7 @@ pub fn run(
             // A line per run on stderr: a study is minutes long, the table's row waits for its
             // setting's finest value.
             eprintln!("converge: run {done}/{total}: {} = {v}", knob.field());
-            let t0 = Instant::now();
-            let p = run_physics(s, mode)?.physics.unwrap_or_default();
-            let wall_time_s = t0.elapsed().as_secs_f64();
-            let probe_error = probe::probe_stiffness(s, 0.0, &Default::default())?.relative_error;
-            let pressed_error = probe::pressed_on_the_bottom(s)?.relative_error;
-            axis.push(Row {
-                knob: *knob,
-                value: v,
-                success: p.success,
-                peak_contact_force_n: p.peak_contact_force_n,
-                peak_lateral_force_n: p.peak_lateral_force_n,
-                peak_axial_force_n: p.peak_axial_force_n,
-                mean_contact_force_n: p.mean_contact_force_n,
-                contact_impulse_ns: p.contact_impulse_ns,
-                time_to_insert_s: p.time_to_insert_s,
-                max_force_deviation: f64::NAN,
-                probe_error,
-                pressed_error,
-                wall_time_s,
-            });
+            axis.push(Row::measure(s, mode, *knob, v)?);
             write_json(&[&rows[..], &axis[..]].concat())?;
         }
         let finest = axis.last().map(Row::forces).unwrap_or_default();
@@ -193,24 +227,7 @@ pub fn run(
                 .zip(&finest)
                 .map(|(a, b)| (a - b).abs() / b.abs().max(1e-9))
                 .fold(0.0, f64::max);
-            writeln!(
-                out,
-                "| `{}` | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.1} % | {:.2} % | {:.2} % | {:.1} |",
-                knob.field(),
-                r.value,
-                if r.success { "yes" } else { "no" },
-                r.peak_contact_force_n,
-                r.peak_lateral_force_n,
-                r.peak_axial_force_n,
-                r.mean_contact_force_n,
-                r.contact_impulse_ns,
-                r.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
-                100.0 * r.max_force_deviation,
-                100.0 * r.probe_error,
-                100.0 * r.pressed_error,
-                r.wall_time_s
-            )
-            .map_err(io)?;
+            writeln!(out, "{}", r.markdown()).map_err(io)?;
         }
         rows.extend(axis);
         write_json(&rows)?;

@@ -9,9 +9,9 @@ use cdsim_controller::{
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::interface::plant::PlantKind;
 use crate::json_matrix::{homogeneous, rows};
 use crate::run::cost::RunCost;
-use crate::run::plant::PlantKind;
 use crate::scenario::loaded::Scenario;
 
 /// What `cdsim inspect` is asked to show instead of the scenario's start (rad; N·m/rad).
@@ -232,7 +232,7 @@ impl InspectReport {
                 cause,
             }
         })?;
-        let k_des = scenario.k_desired()?;
+        let k_des = scenario.k_desired();
         let (qa, qb) = dual_arm::split(q);
         let arm = |q: &cdsim_controller::ArmVector, s: &cdsim_controller::ChainState| ArmReport {
             q: q.iter().copied().collect(),

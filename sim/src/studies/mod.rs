@@ -1,10 +1,12 @@
 //! What is built on many runs or on the cell's model: [`inspect`] (the cell at a posture),
-//! [`baseline`] (bless, check, compare), [`converge`] (the physics' resolution), [`probe`]
+//! [`baseline`] (bless, check), [`compare`] (the paper's claim as a table), [`converge`] (the physics' resolution), [`probe`]
 //! (Eq. 3 measured in the physics), [`optimise`] (the offline posture optimum), [`sweep`] and its
 //! [`plot`]s.
 
 pub mod baseline;
+pub mod compare;
 pub mod converge;
+pub mod figure;
 pub mod inspect;
 pub mod optimise;
 pub mod plot;

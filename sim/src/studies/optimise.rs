@@ -134,6 +134,39 @@ pub struct PostureOptimum {
     pub metrics: NaturalnessSummary,
 }
 
+impl Problem {
+    /// The problem of `scenario` within `budget_deg` of its start: the task's last relative
+    /// pose held (the peg inserted, where a run's e_K_final is measured), K_des, the joint
+    /// bounds and the CMS profile.
+    fn of(scenario: &Scenario, budget_deg: f64) -> Result<Self> {
+        let cell = scenario.cell();
+        let q0 = scenario.start_configuration(&cell)?;
+        let s0 = cell.state(&q0);
+        // The relative pose held is the task's last (the peg inserted), where a run's e_K_final is
+        // measured; the budget counts from the start.
+        let t_obj_tool = scenario
+            .trajectory(&s0.t_obj_tool)
+            .sample(scenario.spec().task.duration)
+            .pose;
+        let config: ControllerConfig = scenario.spec().controller.cds;
+        let k0 = scenario.joint_stiffness();
+        let cms = config.cms_profile(&k0).map_err(|cause| Error::Field {
+            path: scenario.path.clone(),
+            cause,
+        })?;
+        Ok(Problem {
+            cell: cell.clone(),
+            q0,
+            p_obj: s0.t_world_obj.translation.vector,
+            t_obj_tool,
+            k_des: scenario.k_desired(),
+            budget: budget_deg.to_radians(),
+            bounds: JointBounds::of(&cell, config.max_joint_speed),
+            cms,
+        })
+    }
+}
+
 /// Minimises e_K with every joint within `budget_deg` of its start (multi-start Nelder–Mead).
 pub fn optimise(
     scenario: &Scenario,
@@ -149,31 +182,9 @@ pub fn optimise(
             message: format!("--budget must be in [0, 180] degrees, got {budget_deg}"),
         });
     }
-    let cell = scenario.cell();
-    let q0 = scenario.start_configuration(&cell)?;
-    let s0 = cell.state(&q0);
-    // The relative pose held is the task's last (the peg inserted), where a run's e_K_final is
-    // measured; the budget counts from the start.
-    let t_obj_tool = scenario
-        .trajectory(&s0.t_obj_tool)
-        .sample(scenario.spec().task.duration)
-        .pose;
-    let config: ControllerConfig = scenario.spec().controller.cds;
+    let problem = Problem::of(scenario, budget_deg)?;
+    let q0 = problem.q0;
     let k0 = scenario.joint_stiffness();
-    let cms = config.cms_profile(&k0).map_err(|cause| Error::Field {
-        path: scenario.path.clone(),
-        cause,
-    })?;
-    let problem = Problem {
-        cell: cell.clone(),
-        q0,
-        p_obj: s0.t_world_obj.translation.vector,
-        t_obj_tool,
-        k_des: scenario.k_desired()?,
-        budget: budget_deg.to_radians(),
-        bounds: JointBounds::of(&cell, config.max_joint_speed),
-        cms,
-    };
     let fit = cdsim_controller::cms::fit_common_mode(&problem.cms, &k0);
     let u0 = [fit[0].ln(), fit[1].ln()];
     let run = |start: Vec<f64>, span: f64| -> Option<(Vec<f64>, f64)> {
@@ -249,6 +260,23 @@ pub fn optimise(
         starts: starts.max(1),
         metrics: n.summary(),
     })
+}
+
+/// The offline optimum at each of `budgets_deg` of joint change (12 starts, seed 1): the
+/// front's bound as (largest joint change of either arm, deg; e_K), one point per budget.
+pub fn offline_front(scenario: &Scenario, budgets_deg: &[f64]) -> Result<Vec<(f64, f64)>> {
+    budgets_deg
+        .iter()
+        .map(|&budget| {
+            let o = optimise(scenario, budget, 12, 1)?;
+            let change = o
+                .metrics
+                .posture_change_max_rad
+                .iter()
+                .fold(0.0f64, |a, b| a.max(*b));
+            Ok((change.to_degrees(), o.e_k))
+        })
+        .collect()
 }
 
 impl std::fmt::Display for PostureOptimum {

@@ -4,14 +4,14 @@
 
 use cdsim_controller::ik::pose_error;
 use cdsim_controller::stiffness::cartesian_stiffness;
-use cdsim_controller::{CellVector, Matrix6, Vector6};
+use cdsim_controller::{CellVector, DualArmCell, Matrix6, Vector6};
 use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::interface::plant::ContactReading;
 use crate::json_matrix::rows;
 use crate::physics::world::CellWorld;
-use crate::run::plant::ContactReading;
 use crate::run::runner::{PlantKind, RunJob, completed};
 use crate::scenario::loaded::Scenario;
 
@@ -99,48 +99,11 @@ pub fn probe_stiffness(
         what: format!("{}: K_c at t = {at_time} s", scenario.path.display()),
         cause,
     })?;
-    let mut reading = ContactReading::default();
-
-    let steps = (opts.settle_s / dt).round() as usize;
-    let avg_from = steps - (opts.average_s / dt).round().max(1.0) as usize;
     let mut displacement = [[Vector6::zeros(); 2]; 6];
     for (axis_i, pair) in displacement.iter_mut().enumerate() {
         for (sign_i, slot) in pair.iter_mut().enumerate() {
             let sign = if sign_i == 0 { 1.0 } else { -1.0 };
-            let mut world = CellWorld::new(scenario, &cell, &q)?;
-            world.set_impedance(&q, &k);
-            let (obj0, tool0) = world.object_and_tool();
-            let rest = obj0.inverse() * tool0;
-            let mut w = Vector6::zeros();
-            w[axis_i] = sign * if axis_i < 3 { opts.force } else { opts.torque };
-            let f_world = obj0.rotation * Vector3::new(w[0], w[1], w[2]);
-            let tau_world = obj0.rotation * Vector3::new(w[3], w[4], w[5]);
-            let p_tool = tool0.translation.vector;
-            {
-                let u = world.units;
-                let bodies = &mut world.world.bodies;
-                let (a, b) = (world.arms[0].flange, world.arms[1].flange);
-                let at = u.point(&p_tool);
-                bodies[b].add_force_at_point(u.force(&f_world), at, true);
-                bodies[b].add_torque(u.torque(&tau_world), true);
-                bodies[a].add_force_at_point(u.force(&-f_world), at, true);
-                bodies[a].add_torque(u.torque(&-tau_world), true);
-            }
-            let mut sum = Vector6::zeros();
-            for step in 0..steps {
-                world.set_impedance(&q, &k);
-                world.advance(dt, &mut reading).map_err(|e| {
-                    request(format!(
-                        "probe {axis_i}{}: {e}",
-                        if sign > 0.0 { '+' } else { '-' }
-                    ))
-                })?;
-                if step >= avg_from {
-                    let (obj, tool) = world.object_and_tool();
-                    sum += pose_error(&(obj.inverse() * tool), &rest);
-                }
-            }
-            *slot = sum / (steps - avg_from) as f64;
+            *slot = probe_one(scenario, &cell, &q, &k, opts, axis_i, sign)?;
         }
     }
     // Central difference of the ± probes: first order in the load, K_g effects cancel.
@@ -166,6 +129,59 @@ pub fn probe_stiffness(
         relative_error,
         asymmetry,
     })
+}
+
+/// The mean relative displacement (Σ_obj, `[m; rad]`) under one probe: `sign` times the
+/// probe's force (axes 0–2) or torque (3–5) along `axis_i`, applied between the flanges at the
+/// tool frame with the posture `q` and stiffness `k` held.
+#[allow(clippy::too_many_arguments)]
+fn probe_one(
+    scenario: &Scenario,
+    cell: &DualArmCell,
+    q: &CellVector,
+    k: &CellVector,
+    opts: &ProbeOptions,
+    axis_i: usize,
+    sign: f64,
+) -> Result<Vector6> {
+    let dt = scenario.spec().controller.cds.dt();
+    let steps = (opts.settle_s / dt).round() as usize;
+    let avg_from = steps - (opts.average_s / dt).round().max(1.0) as usize;
+    let mut reading = ContactReading::default();
+    let mut world = CellWorld::new(scenario, cell, q)?;
+    world.set_impedance(q, k);
+    let (obj0, tool0) = world.object_and_tool();
+    let rest = obj0.inverse() * tool0;
+    let mut w = Vector6::zeros();
+    w[axis_i] = sign * if axis_i < 3 { opts.force } else { opts.torque };
+    let f_world = obj0.rotation * Vector3::new(w[0], w[1], w[2]);
+    let tau_world = obj0.rotation * Vector3::new(w[3], w[4], w[5]);
+    let p_tool = tool0.translation.vector;
+    {
+        let u = world.units;
+        let bodies = &mut world.world.bodies;
+        let (a, b) = (world.arms[0].flange, world.arms[1].flange);
+        let at = u.point(&p_tool);
+        bodies[b].add_force_at_point(u.force(&f_world), at, true);
+        bodies[b].add_torque(u.torque(&tau_world), true);
+        bodies[a].add_force_at_point(u.force(&-f_world), at, true);
+        bodies[a].add_torque(u.torque(&-tau_world), true);
+    }
+    let mut sum = Vector6::zeros();
+    for step in 0..steps {
+        world.set_impedance(q, k);
+        world
+            .advance(dt, &mut reading)
+            .map_err(|e| Error::Request {
+                path: scenario.path.clone(),
+                message: format!("probe {axis_i}{}: {e}", if sign > 0.0 { '+' } else { '-' }),
+            })?;
+        if step >= avg_from {
+            let (obj, tool) = world.object_and_tool();
+            sum += pose_error(&(obj.inverse() * tool), &rest);
+        }
+    }
+    Ok(sum / (steps - avg_from) as f64)
 }
 
 impl std::fmt::Display for ProbeResult {
@@ -209,16 +225,15 @@ pub struct PressedCheck {
 /// ticks the F/T force on the peg is averaged and compared with K_c Δx (Δx = simulated −
 /// commanded relative pose, all six components: a flat end face also takes a moment).
 pub fn pressed_on_the_bottom(scenario: &Scenario) -> Result<PressedCheck> {
-    use crate::run::observer::{Tick, TickOutput};
-    use crate::run::plant::Sample;
+    use crate::interface::observer::{Tick, TickOutput};
+    use crate::interface::plant::Sample;
     use cdsim_controller::controller::Mode;
 
-    let zero = || toml::Value::Array(vec![0.0.into(), 0.0.into()]);
-    let s = scenario.with(&[
-        ("task.depth", (scenario.spec().hole.depth + 0.003).into()),
-        ("task.misalignment_offset", zero()),
-        ("task.misalignment_tilt", zero()),
-    ])?;
+    let s = scenario.edited(|s| {
+        s.task.depth = s.hole.depth + 0.003;
+        s.task.misalignment_offset = [0.0; 2];
+        s.task.misalignment_tilt = [0.0; 2];
+    })?;
     let cell = s.cell();
     // `fixed`: K_J stays the scenario's.
     let k = s.joint_stiffness();

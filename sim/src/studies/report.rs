@@ -19,17 +19,18 @@ use std::path::{Path, PathBuf};
 use cdsim_controller::Matrix6;
 use cdsim_controller::stiffness::ellipse;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::metrics::insertion::ForceFilter;
-use crate::run::observer::{Observer, Tick, TickOutput};
-use crate::run::plant::Sample;
+use crate::interface::observer::{Observer, Tick, TickOutput};
+use crate::interface::plant::Sample;
+use crate::metrics::insertion::{ForceFilter, InsertionSummary};
+use crate::metrics::summary::Summary;
 use crate::run::runner::{PlantKind, RunJob};
-use crate::run::summary::Summary;
 use crate::scenario::loaded::Scenario;
+use crate::studies::figure::{Drawn, GREY, PALETTE, Style, both, register_font};
 use crate::studies::inspect::{InspectReport, Overrides};
-use crate::studies::plot::{FONT, PALETTE, both};
 
 /// Every tick's forces and depth.
 struct Series {
@@ -93,7 +94,7 @@ pub fn report(scenario: &Scenario, out: &Path) -> Result<Report> {
         .summary(&summary_path)
         .observer(&mut series)
         .execute(scenario)?;
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    register_font();
     let mut figures = Vec::new();
     let paper = crate::scenario::paper::paper_e_k(&scenario.spec().name);
     figures.extend(both(
@@ -142,8 +143,6 @@ fn matrix(rows: &[Vec<f64>]) -> Matrix6 {
     })
 }
 
-type Drawn = std::result::Result<(), String>;
-
 /// A labelled line of a panel: label, points, colour.
 type Line = (String, Vec<(f64, f64)>, RGBColor);
 
@@ -162,6 +161,59 @@ fn panel<DB: DrawingBackend>(
     square: bool,
 ) -> Drawn {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (x0, x1, y0, y1) = bounds(lines, markers, levels, square);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, Style::font(Style::PANEL.title))
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_labels(6)
+        .y_labels(6)
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(Style::font(Style::PANEL.label))
+        .draw()
+        .map_err(e)?;
+    for (label, pts, color) in lines {
+        let c = *color;
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+            .map_err(e)?
+            .label(label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    for (y, label) in levels {
+        let c = GREY;
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(x0, *y), (x1, *y)],
+                6,
+                4,
+                c.stroke_width(1),
+            ))
+            .map_err(e)?
+            .label(label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+    }
+    marks(&mut chart, verticals, markers, (y0, y1))?;
+    if !lines.is_empty() {
+        Style::PANEL.legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    }
+    Ok(())
+}
+
+/// The panel's axis ranges: the lines' x, their y with the markers and levels (padded); the
+/// same scale on both axes, centred, for an ellipse (`square`).
+fn bounds(
+    lines: &[Line],
+    markers: &[(f64, f64, String)],
+    levels: &[(f64, String)],
+    square: bool,
+) -> (f64, f64, f64, f64) {
     let xs = lines.iter().flat_map(|l| l.1.iter().map(|p| p.0));
     let ys = lines
         .iter()
@@ -187,49 +239,22 @@ fn panel<DB: DrawingBackend>(
         (0.0, 1.0)
     };
     // Ellipses: the same scale on both axes, centred.
-    let (x0, x1, y0, y1) = if square {
+    if square {
         let m = [x0, x1, y0, y1].iter().fold(0.0f64, |a, v| a.max(v.abs())) * 1.05;
         (-m, m, -m, m)
     } else {
         (x0, x1, y0, y1)
-    };
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(36)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_labels(6)
-        .y_labels(6)
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(e)?;
-    for (label, pts, color) in lines {
-        let c = *color;
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-            .map_err(e)?
-            .label(label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
-    for (y, label) in levels {
-        let c = RGBColor(90, 90, 90);
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(x0, *y), (x1, *y)],
-                6,
-                4,
-                c.stroke_width(1),
-            ))
-            .map_err(e)?
-            .label(label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
-    }
+}
+
+/// The panel's vertical event lines and labelled markers.
+fn marks<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    verticals: &[(f64, String)],
+    markers: &[(f64, f64, String)],
+    (y0, y1): (f64, f64),
+) -> Drawn {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     for (x, label) in verticals {
         chart
             .draw_series(DashedLineSeries::new(
@@ -243,7 +268,7 @@ fn panel<DB: DrawingBackend>(
             .draw_series(std::iter::once(Text::new(
                 label.clone(),
                 (*x, y1 - (y1 - y0) * 0.06),
-                ("sans-serif", 12),
+                Style::font(Style::PANEL.legend),
             )))
             .map_err(e)?;
     }
@@ -259,18 +284,8 @@ fn panel<DB: DrawingBackend>(
             .draw_series(std::iter::once(Text::new(
                 label.clone(),
                 (*x, *y),
-                ("sans-serif", 12),
+                Style::font(Style::PANEL.legend),
             )))
-            .map_err(e)?;
-    }
-    if !lines.is_empty() {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 12))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
             .map_err(e)?;
     }
     Ok(())
@@ -483,9 +498,54 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// The report table's rows of the insertion: (metric, this run, the paper's).
+fn insertion_rows(p: &InsertionSummary) -> Vec<(String, String, String)> {
+    let opt = |v: Option<f64>, unit: &str| v.map_or("—".to_owned(), |v| format!("{v:.3} {unit}"));
+    vec![
+        ("success".into(), p.success.to_string(), "".into()),
+        (
+            "time to insert".into(),
+            opt(p.time_to_insert_s, "s"),
+            "".into(),
+        ),
+        (
+            "first contact".into(),
+            opt(p.first_contact_s, "s"),
+            "".into(),
+        ),
+        (
+            "jammed".into(),
+            format!("{} (wedged: {})", p.jammed, p.wedged),
+            "".into(),
+        ),
+        (
+            "peak lateral / axial force (10 ms)".into(),
+            format!(
+                "{:.2} / {:.2} N",
+                p.peak_lateral_force_n, p.peak_axial_force_n
+            ),
+            "".into(),
+        ),
+        (
+            "peak contact force (10 ms)".into(),
+            format!("{:.2} N", p.peak_contact_force_n),
+            "".into(),
+        ),
+        (
+            "contact impulse".into(),
+            format!("{:.3} N·s", p.contact_impulse_ns),
+            "".into(),
+        ),
+        (
+            "final depth".into(),
+            format!("{:.2} mm", 1e3 * p.insertion_depth_m),
+            "".into(),
+        ),
+    ]
+}
+
 fn html(scenario: &Scenario, s: &Summary, paper: Option<f64>, start: &InspectReport) -> String {
     let pct = |v: f64| format!("{:.1} %", 100.0 * v);
-    let opt = |v: Option<f64>, unit: &str| v.map_or("—".to_owned(), |v| format!("{v:.3} {unit}"));
     let mut rows: Vec<(String, String, String)> = vec![
         (
             "e_K final (‖K_c − K_des‖_F / ‖K_des‖_F)".into(),
@@ -504,54 +564,15 @@ fn html(scenario: &Scenario, s: &Summary, paper: Option<f64>, start: &InspectRep
         ),
         (
             "k_cms final".into(),
-            format!("{:.1}, {:.1} N·m/rad", s.k_cms_final[0], s.k_cms_final[1]),
+            s.k_cms_final
+                .map_or("—".into(), |[a, b]| format!("{a:.1}, {b:.1} N·m/rad")),
             "".into(),
         ),
     ];
     if let Some(p) = &s.physics {
-        rows.extend([
-            ("success".into(), p.success.to_string(), "".into()),
-            (
-                "time to insert".into(),
-                opt(p.time_to_insert_s, "s"),
-                "".into(),
-            ),
-            (
-                "first contact".into(),
-                opt(p.first_contact_s, "s"),
-                "".into(),
-            ),
-            (
-                "jammed".into(),
-                format!("{} (wedged: {})", p.jammed, p.wedged),
-                "".into(),
-            ),
-            (
-                "peak lateral / axial force (10 ms)".into(),
-                format!(
-                    "{:.2} / {:.2} N",
-                    p.peak_lateral_force_n, p.peak_axial_force_n
-                ),
-                "".into(),
-            ),
-            (
-                "peak contact force (10 ms)".into(),
-                format!("{:.2} N", p.peak_contact_force_n),
-                "".into(),
-            ),
-            (
-                "contact impulse".into(),
-                format!("{:.3} N·s", p.contact_impulse_ns),
-                "".into(),
-            ),
-            (
-                "final depth".into(),
-                format!("{:.2} mm", 1e3 * p.insertion_depth_m),
-                "".into(),
-            ),
-        ]);
+        rows.extend(insertion_rows(p));
     }
-    rows.push(("stop".into(), format!("{:?}", s.stop), "".into()));
+    rows.push(("stop".into(), s.stop.to_string(), "".into()));
     let table: String = rows
         .iter()
         .map(|(k, v, p)| {

@@ -220,6 +220,38 @@ fn lock(dir: &Path) -> Result<std::fs::File> {
 /// Runs (or resumes) a sweep into `opts.out`.
 pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     let t0 = std::time::Instant::now();
+    check_cases(sweep, opts)?;
+    let dir = &opts.out;
+    let _lock = claim_folder(sweep, opts)?;
+    let log_path = dir.join("summaries.jsonl");
+    let mut records = resume_log(sweep, opts, &log_path)?;
+    let done: std::collections::HashSet<usize> = records.iter().map(|r| r.case).collect();
+    let pending: Vec<usize> = sweep
+        .expansion
+        .indices(opts.shard)
+        .filter(|i| !done.contains(i))
+        .collect();
+    let in_shard = sweep.expansion.indices(opts.shard).count();
+    let interrupt = Interrupt::install()?;
+    let failed_before = records.iter().filter(|r| r.failed()).count();
+    let new_records = run_pending(sweep, opts, &pending, &interrupt, &log_path, failed_before)?;
+    let ran = new_records.len();
+    records.extend(new_records);
+    write_tables(dir, &records)?;
+    Ok(SweepReport {
+        cases_total: sweep.len(),
+        cases_in_shard: in_shard,
+        resumed: done.len(),
+        ran,
+        failed: records.iter().filter(|r| r.failed()).count(),
+        interrupted: interrupt.received().map(crate::run::interrupt::signal_of),
+        wall_time_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Refuses, before any case runs, a thread count beyond the cores and any case of the shard
+/// that a run would refuse or whose cost is past the limit.
+fn check_cases(sweep: &Sweep, opts: &SweepOptions) -> Result<()> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     if opts.threads > cores {
         return Err(Error::Request {
@@ -230,13 +262,13 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             ),
         });
     }
-    // Every case of the shard is checked before any runs (its fields, its controller kind,
-    // its cost) and let go: a case is rebuilt from its index when it runs.
+    // Every case of the shard is checked before any runs (its fields, what a run refuses
+    // before its first tick, its cost) and let go: a case is rebuilt from its index when it runs.
     for i in sweep.expansion.indices(opts.shard) {
         let case = sweep.case(i);
         let s = sweep.scenario(&case)?;
         opts.registry
-            .check(&s)
+            .admit(&s)
             .and_then(|()| {
                 crate::run::cost::RunCost::of(&s, PlantKind::Physics).check(&s, opts.max_minutes)
             })
@@ -249,6 +281,12 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
                 ),
             })?;
     }
+    Ok(())
+}
+
+/// Takes the output folder for this sweep: refuses a folder of other results or of another
+/// sweep, writes the manifest of a new one, and holds its lock while the returned file lives.
+fn claim_folder(sweep: &Sweep, opts: &SweepOptions) -> Result<std::fs::File> {
     let dir = &opts.out;
     let manifest = Manifest::of(sweep, Some(opts.shard));
     let manifest_path = dir.join("sweep.json");
@@ -268,7 +306,7 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
         return Err(e);
     }
     std::fs::create_dir_all(dir).map_err(io(dir, "cannot create the output folder"))?;
-    let _lock = lock(dir)?;
+    let lock = lock(dir)?;
     if let Some(e) = not_a_sweep() {
         return Err(e);
     }
@@ -305,16 +343,21 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             json_pretty(&manifest_path, "the manifest", &manifest)?.as_bytes(),
         )?;
     }
-    let log_path = dir.join("summaries.jsonl");
-    let log = table::read_log(&log_path)?;
-    table::check_records(&log_path, &log.records, sweep.len(), Some(&sweep.expansion))?;
+    Ok(lock)
+}
+
+/// The finished cases of an earlier run of this sweep (checked against it and the shard; a
+/// line cut off mid-write dropped, its case runs again).
+fn resume_log(sweep: &Sweep, opts: &SweepOptions, log_path: &Path) -> Result<Vec<CaseRecord>> {
+    let log = table::read_log(log_path)?;
+    table::check_records(log_path, &log.records, sweep.len(), Some(&sweep.expansion))?;
     if let Some((line, r)) = log
         .records
         .iter()
         .find(|(_, r)| !opts.shard.contains(r.case))
     {
         return Err(Error::Parse {
-            path: log_path.clone(),
+            path: log_path.to_owned(),
             message: format!(
                 "line {line}: case {} is not in shard {:?}",
                 r.case, opts.shard
@@ -326,40 +369,65 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
         let kept: String = log
             .records
             .iter()
-            .map(|(_, r)| json_line(&log_path, r))
+            .map(|(_, r)| json_line(log_path, r))
             .collect::<Result<_>>()?;
-        table::write_atomically(&log_path, kept.as_bytes())?;
+        table::write_atomically(log_path, kept.as_bytes())?;
     }
-    let mut records: Vec<CaseRecord> = log.records.into_iter().map(|(_, r)| r).collect();
-    let done: std::collections::HashSet<usize> = records.iter().map(|r| r.case).collect();
-    let pending: Vec<usize> = sweep
-        .expansion
-        .indices(opts.shard)
-        .filter(|i| !done.contains(i))
-        .collect();
-    let in_shard = sweep.expansion.indices(opts.shard).count();
+    Ok(log.records.into_iter().map(|(_, r)| r).collect())
+}
 
-    let interrupt = Interrupt::install()?;
+/// Whether the sweep's log has gone (its folder deleted or moved while the sweep ran); then
+/// the sweep's error is set in `slot`.
+fn folder_gone(log_path: &Path, dir: &Path, slot: &Mutex<Option<Error>>) -> bool {
+    if log_path.exists() {
+        return false;
+    }
+    if let Ok(mut e) = slot.lock() {
+        e.get_or_insert(Error::Request {
+            path: dir.to_owned(),
+            message: "the output folder was deleted or moved while the sweep ran \
+                      (summaries.jsonl is gone): stopped; the cases finished since \
+                      are lost, run again to start over"
+                .into(),
+        });
+    }
+    true
+}
+
+/// The progress bar of `n` cases (hidden unless asked for).
+fn progress_bar(n: usize, shown: bool) -> ProgressBar {
+    if !shown {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(n as u64);
+    b.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} cases  {msg}  elapsed {elapsed}  left ~{eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b
+}
+
+/// Runs the `pending` cases on the thread pool, each record appended to the log as it ends;
+/// the records this process finished.
+fn run_pending(
+    sweep: &Sweep,
+    opts: &SweepOptions,
+    pending: &[usize],
+    interrupt: &Interrupt,
+    log_path: &Path,
+    failed_before: usize,
+) -> Result<Vec<CaseRecord>> {
+    let dir = &opts.out;
     let log = Mutex::new(
         std::fs::OpenOptions::new()
             .create(true)
             .append(true)
-            .open(&log_path)
-            .map_err(io(&log_path, "cannot open"))?,
+            .open(log_path)
+            .map_err(io(log_path, "cannot open"))?,
     );
-    let bar = if opts.progress {
-        let b = ProgressBar::new(pending.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} cases  {msg}  elapsed {elapsed}  left ~{eta}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-    let failed_before = records.iter().filter(|r| r.failed()).count();
+    let bar = progress_bar(pending.len(), opts.progress);
     let failed = std::sync::atomic::AtomicUsize::new(failed_before);
     bar.set_message(format!("{failed_before} failed"));
     let new_records = Mutex::new(Vec::new());
@@ -377,27 +445,13 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
             if interrupt.received().is_some() || write_error.lock().is_ok_and(|e| e.is_some()) {
                 return;
             }
-            let gone = |slot: &Mutex<Option<Error>>| {
-                if log_path.exists() {
-                    return false;
-                }
-                if let Ok(mut e) = slot.lock() {
-                    e.get_or_insert(Error::Request {
-                        path: dir.clone(),
-                        message: "the output folder was deleted or moved while the sweep ran \
-                                  (summaries.jsonl is gone): stopped; the cases finished since \
-                                  are lost, run again to start over"
-                            .into(),
-                    });
-                }
-                true
-            };
+            let gone = |slot: &Mutex<Option<Error>>| folder_gone(log_path, dir, slot);
             if gone(&write_error) {
                 return;
             }
             let case = sweep.case(i);
             let record = match sweep.scenario(&case) {
-                Ok(scenario) => run_case(&case, &scenario, &interrupt, opts),
+                Ok(scenario) => run_case(&case, &scenario, interrupt, opts),
                 Err(e) => CaseRecord {
                     case: i,
                     params: case.params.clone(),
@@ -416,14 +470,14 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
                 let n = failed.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
                 bar.set_message(format!("{n} failed"));
             }
-            let written = json_line(&log_path, &record).and_then(|line| {
+            let written = json_line(log_path, &record).and_then(|line| {
                 let mut f = log.lock().map_err(|_| Error::Request {
-                    path: log_path.clone(),
+                    path: log_path.to_owned(),
                     message: "a thread writing it failed".into(),
                 })?;
                 f.write_all(line.as_bytes())
                     .and_then(|()| f.flush())
-                    .map_err(io(&log_path, "cannot append to"))
+                    .map_err(io(log_path, "cannot append to"))
             });
             if let Err(e) = written
                 && let Ok(mut slot) = write_error.lock()
@@ -443,21 +497,9 @@ pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport> {
     if let Some(e) = write_error.into_inner().ok().flatten() {
         return Err(e);
     }
-    let new_records = new_records.into_inner().map_err(|_| Error::Request {
-        path: log_path.clone(),
+    new_records.into_inner().map_err(|_| Error::Request {
+        path: log_path.to_owned(),
         message: "a case's thread failed; the finished cases are in the log".into(),
-    })?;
-    let ran = new_records.len();
-    records.extend(new_records);
-    write_tables(dir, &records)?;
-    Ok(SweepReport {
-        cases_total: sweep.len(),
-        cases_in_shard: in_shard,
-        resumed: done.len(),
-        ran,
-        failed: records.iter().filter(|r| r.failed()).count(),
-        interrupted: interrupt.received().map(crate::run::interrupt::signal_of),
-        wall_time_s: t0.elapsed().as_secs_f64(),
     })
 }
 
@@ -474,7 +516,7 @@ fn run_case(
             .interrupt(interrupt.clone())
             .max_minutes(opts.max_minutes)
     };
-    let record_with = |path: PathBuf| -> Result<crate::run::summary::Summary> {
+    let record_with = |path: PathBuf| -> Result<crate::metrics::summary::Summary> {
         if let Some(d) = path.parent() {
             std::fs::create_dir_all(d).map_err(io(d, "cannot create"))?;
         }
@@ -527,6 +569,52 @@ pub fn write_tables(dir: &Path, records: &[CaseRecord]) -> Result<()> {
     t.write_parquet(&dir.join("results.parquet"))
 }
 
+/// A merge writes over only an earlier merge of the same sweep (other entries, such as the
+/// shard folders themselves, are left alone).
+fn refuse_foreign_output(out: &Path, manifest: &Manifest) -> Result<()> {
+    let earlier = out.join("sweep.json");
+    let ours = [
+        "sweep.json",
+        "summaries.jsonl",
+        "results.csv",
+        "results.parquet",
+    ];
+    if ours.iter().any(|f| out.join(f).exists()) {
+        let same = read_manifest(&earlier).is_ok_and(|e| {
+            e.shard.is_none()
+                && e.version == manifest.version
+                && e.sweep_text == manifest.sweep_text
+                && e.base_text == manifest.base_text
+        });
+        if !same {
+            return Err(Error::Request {
+                path: out.to_owned(),
+                message: "holds results that are not an earlier merge of this sweep (sweep.json, summaries.jsonl or a results table); choose another --out".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Refuses to merge shard `d` (manifest `m`) with `d0`'s when they are of another binary, sweep
+/// file or base scenario.
+fn same_sweep(d: &Path, m: &Manifest, d0: &Path, m0: &Manifest) -> Result<()> {
+    let why = if m.version != m0.version {
+        format!("binary {} vs {}", m.version, m0.version)
+    } else if m.sweep_text != m0.sweep_text || m.base_text != m0.base_text {
+        format!(
+            "a different sweep file ({}) or base scenario",
+            m.sweep_file.display()
+        )
+    } else {
+        return Ok(());
+    };
+    Err(Error::Request {
+        path: d.to_owned(),
+        message: format!("cannot merge with {}: {why}", d0.display()),
+    })
+}
+
 /// Joins the outputs of the shards of one sweep into `out`: refuses folders of another sweep
 /// file, base scenario or binary, and a case found in two shards; returns the merged records
 /// and the number of cases of the sweep that none of them holds.
@@ -564,22 +652,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Vec<CaseRecord>, usize)> {
         let m = read_manifest(&manifest_path)?;
         let expansion = m.expansion(&manifest_path)?;
         if let Some((d0, m0)) = &first {
-            let why = if m.version != m0.version {
-                Some(format!("binary {} vs {}", m.version, m0.version))
-            } else if m.sweep_text != m0.sweep_text || m.base_text != m0.base_text {
-                Some(format!(
-                    "a different sweep file ({}) or base scenario",
-                    m.sweep_file.display()
-                ))
-            } else {
-                None
-            };
-            if let Some(why) = why {
-                return Err(Error::Request {
-                    path: d.clone(),
-                    message: format!("cannot merge with {}: {why}", d0.display()),
-                });
-            }
+            same_sweep(d, &m, d0, m0)?;
         }
         let log_path = d.join("summaries.jsonl");
         let log = table::read_log(&log_path)?;
@@ -619,29 +692,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Vec<CaseRecord>, usize)> {
     };
     records.sort_by_key(|r| r.case);
     let missing = manifest.cases_total.saturating_sub(records.len());
-    // What a merge writes is written over only if it is an earlier merge of this same sweep
-    // (other entries, such as the shard folders themselves, are left alone).
-    let earlier = out.join("sweep.json");
-    let ours = [
-        "sweep.json",
-        "summaries.jsonl",
-        "results.csv",
-        "results.parquet",
-    ];
-    if ours.iter().any(|f| out.join(f).exists()) {
-        let same = read_manifest(&earlier).is_ok_and(|e| {
-            e.shard.is_none()
-                && e.version == manifest.version
-                && e.sweep_text == manifest.sweep_text
-                && e.base_text == manifest.base_text
-        });
-        if !same {
-            return Err(Error::Request {
-                path: out.to_owned(),
-                message: "holds results that are not an earlier merge of this sweep (sweep.json, summaries.jsonl or a results table); choose another --out".into(),
-            });
-        }
-    }
+    refuse_foreign_output(out, &manifest)?;
     std::fs::create_dir_all(out).map_err(io(out, "cannot create"))?;
     manifest.shard = None;
     let manifest_path = out.join("sweep.json");

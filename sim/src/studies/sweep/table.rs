@@ -18,7 +18,7 @@ use serde_json::Value;
 
 use super::spec::ParamValue;
 use crate::error::{Error, Result};
-use crate::run::summary::Summary;
+use crate::metrics::summary::Summary;
 
 /// One finished case, as one line of `summaries.jsonl`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -123,7 +123,7 @@ impl Table {
                 let error = r
                     .error
                     .clone()
-                    .or_else(|| r.summary.as_ref().and_then(|s| s.error.clone()));
+                    .or_else(|| r.summary.as_ref().and_then(|s| s.stop.error()));
                 cells.push(("error".into(), error.map_or(Cell::Null, Cell::Text)));
                 Ok(cells)
             })

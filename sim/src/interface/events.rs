@@ -3,7 +3,7 @@
 
 use std::collections::VecDeque;
 
-use crate::run::plant::Sample;
+use crate::interface::plant::Sample;
 use crate::scenario::loaded::Scenario;
 use crate::scenario::scene::{Hole, TipState};
 use crate::scenario::trajectory::InsertionTrajectory;

@@ -9,51 +9,19 @@ use cdsim_controller::{ARM_DOF, CellVector, Matrix6};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::interface::plant::PlantKind;
+use crate::interface::stop::{Stop, summary_keys};
 use crate::json_matrix::{nan_as_null, rows};
 use crate::metrics::control::{ControlMetrics, TimeSeries};
 use crate::metrics::insertion::InsertionSummary;
 use crate::metrics::naturalness::NaturalnessSummary;
 use crate::metrics::regression::RegressionMetric;
-use crate::run::plant::PlantKind;
 
 /// Everything that depends on the machine's speed (kept apart so that summaries compare exactly).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Timing {
     pub wall_time_s: f64,
     pub real_time_factor: f64,
-}
-
-pub use crate::error::Signal;
-
-/// Why a run ended. The summary's `error` and `interrupted` say the same for readers of the
-/// earlier format.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Stop {
-    /// Every tick ran.
-    #[default]
-    Completed,
-    /// A signal stopped it at the end of the tick at `t` (s).
-    Interrupted { t: f64, signal: Signal },
-    /// The simulation diverged at `t` (NaN, a joint faster than `physics.max_joint_speed`).
-    Diverged { t: f64, cause: String },
-    /// The controller, the plant, a command check or an observer failed at `t`.
-    Failed { t: f64, cause: String },
-}
-
-impl Stop {
-    /// Whether the run ran to its end.
-    pub fn completed(&self) -> bool {
-        matches!(self, Stop::Completed)
-    }
-
-    /// The signal that stopped the run, if one did.
-    pub fn signal(&self) -> Option<Signal> {
-        match self {
-            Stop::Interrupted { signal, .. } => Some(*signal),
-            _ => None,
-        }
-    }
 }
 
 /// The summary of one run. Matrices are arrays of rows; SI units.
@@ -81,11 +49,20 @@ pub struct Summary {
     pub e_k_final: f64,
     #[serde(rename = "e_K_min")]
     pub e_k_min: f64,
-    /// NaN (`null`) for a controller without common mode stiffnesses.
-    #[serde(deserialize_with = "nan_as_null::pair")]
-    pub k_cms_initial: [f64; 2],
-    #[serde(deserialize_with = "nan_as_null::pair")]
-    pub k_cms_final: [f64; 2],
+    /// The two common mode stiffnesses (Eq. 8) at the start and the end; absent for a controller
+    /// without them.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "nan_as_null::optional_pair"
+    )]
+    pub k_cms_initial: Option<[f64; 2]>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "nan_as_null::optional_pair"
+    )]
+    pub k_cms_final: Option<[f64; 2]>,
     pub q_a_final: Vec<f64>,
     pub q_b_final: Vec<f64>,
     #[serde(rename = "K_joint_final")]
@@ -111,16 +88,17 @@ pub struct Summary {
     /// Largest change of any *commanded* joint angle (the springs' rest angles) from the start
     /// (rad); the measured posture's is `posture_change_max_rad`, per arm.
     pub max_joint_excursion_rad: f64,
-    pub joint_limit_active_fraction: f64,
+    /// Share of the ticks in which a joint limit shaped the motion; absent for a controller that
+    /// reports no task-priority state ([`cdsim_controller::interface::TaskPriorityDiagnostics`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_limit_active_fraction: Option<f64>,
     pub steps: u64,
     /// Degradations the run went through (each once, with its first time).
     pub warnings: Vec<String>,
-    /// Set when the run stopped early; the summary then covers the run up to that point.
-    pub error: Option<String>,
-    /// The run was stopped by SIGINT or SIGTERM (then `error` says when).
-    pub interrupted: bool,
-    /// Why the run ended, typed.
-    #[serde(default)]
+    /// How the run ended; a run that stopped early is summarised up to that point. Written with
+    /// the keys `error` (the stop as a sentence, `null` if it completed) and `interrupted`
+    /// derived from it.
+    #[serde(flatten, with = "summary_keys")]
     pub stop: Stop,
     pub time_series: TimeSeries,
     /// Posture change, joint-limit margin, manipulability, gravity effort (docs/results.md, "Naturalness").
@@ -158,25 +136,33 @@ impl Summary {
             .unwrap_or_default();
         m.push(RegressionMetric::new("e_K_final", self.e_k_final, 0.002));
         // A controller without common mode stiffnesses has none to pin.
-        if self.k_cms_final.iter().all(|k| k.is_finite()) {
-            m.push(RegressionMetric::new(
-                "k_cms1_final",
-                self.k_cms_final[0],
-                1.0,
-            ));
-            m.push(RegressionMetric::new(
-                "k_cms2_final",
-                self.k_cms_final[1],
-                1.0,
-            ));
+        if let Some([k1, k2]) = self.k_cms_final {
+            m.push(RegressionMetric::new("k_cms1_final", k1, 1.0));
+            m.push(RegressionMetric::new("k_cms2_final", k2, 1.0));
         }
         m
     }
 }
 
+/// One `key value` line of the summary's text.
+fn row(f: &mut fmt::Formatter<'_>, k: &str, v: String) -> fmt::Result {
+    writeln!(f, "  {k:<28} {v}")
+}
+
 impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let row = |f: &mut fmt::Formatter<'_>, k: &str, v: String| writeln!(f, "  {k:<28} {v}");
+        self.fmt_control(f)?;
+        if let Some(p) = &self.physics {
+            p.fmt_rows(f)?;
+        }
+        self.fmt_posture(f)?;
+        self.fmt_end(f)
+    }
+}
+
+impl Summary {
+    /// The header and the controller's stiffness and object drift.
+    fn fmt_control(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
             "{} ({}, {} plant)",
@@ -206,70 +192,23 @@ impl fmt::Display for Summary {
                 }
             ),
         )?;
-        row(
-            f,
-            "k_cms initial → final",
-            format!(
-                "[{:.1}, {:.1}] → [{:.1}, {:.1}] N·m/rad",
-                self.k_cms_initial[0],
-                self.k_cms_initial[1],
-                self.k_cms_final[0],
-                self.k_cms_final[1]
-            ),
-        )?;
+        if let (Some([a0, b0]), Some([a1, b1])) = (self.k_cms_initial, self.k_cms_final) {
+            row(
+                f,
+                "k_cms initial → final",
+                format!("[{a0:.1}, {b0:.1}] → [{a1:.1}, {b1:.1}] N·m/rad"),
+            )?;
+        }
         row(
             f,
             "object drift (max)",
             format!("{:.4} mm", 1e3 * self.object_position_drift_m),
         )?;
-        if let Some(p) = &self.physics {
-            row(
-                f,
-                "insertion",
-                format!(
-                    "{} — depth {:.2} mm (max {:.2} mm), time {}",
-                    if p.success { "success" } else { "FAILED" },
-                    1e3 * p.insertion_depth_m,
-                    1e3 * p.max_insertion_depth_m,
-                    p.time_to_insert_s
-                        .map_or("—".into(), |t| format!("{t:.3} s"))
-                ),
-            )?;
-            if let (true, Some(t), Some(d)) = (p.jammed, p.jam_time_s, p.jam_depth_m) {
-                row(
-                    f,
-                    if p.wedged { "wedged" } else { "jammed" },
-                    format!("at t = {t:.3} s, depth {:.2} mm", 1e3 * d),
-                )?;
-            }
-            row(
-                f,
-                "peak force total/lat/axial",
-                format!(
-                    "{:.2} / {:.2} / {:.2} N (mean {:.2} N, impulse {:.3} N·s)",
-                    p.peak_contact_force_n,
-                    p.peak_lateral_force_n,
-                    p.peak_axial_force_n,
-                    p.mean_contact_force_n,
-                    p.contact_impulse_ns
-                ),
-            )?;
-            row(
-                f,
-                "peak F/T",
-                format!("{:.2} N, {:.3} N·m", p.peak_ft_force_n, p.peak_ft_torque_nm),
-            )?;
-            row(
-                f,
-                "object displacement (sim)",
-                format!("{:.4} mm", 1e3 * p.object_displacement_m),
-            )?;
-            row(
-                f,
-                "joint deflection (max)",
-                format!("{:.4} mrad", 1e3 * p.max_joint_deflection_rad),
-            )?;
-        }
+        Ok(())
+    }
+
+    /// The relative pose errors, the posture and its naturalness.
+    fn fmt_posture(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         row(
             f,
             "relative pose error (max)",
@@ -317,11 +256,18 @@ impl fmt::Display for Summary {
                 n.joint_limit_margin_min, n.gravity_effort_ratio
             ),
         )?;
-        row(
-            f,
-            "joint limit active",
-            format!("{:.1} % of ticks", 100.0 * self.joint_limit_active_fraction),
-        )?;
+        if let Some(share) = self.joint_limit_active_fraction {
+            row(
+                f,
+                "joint limit active",
+                format!("{:.1} % of ticks", 100.0 * share),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The run's cost, its warnings and how it ended.
+    fn fmt_end(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         row(
             f,
             "wall time",
@@ -333,9 +279,63 @@ impl fmt::Display for Summary {
         for w in &self.warnings {
             row(f, "warning", w.clone())?;
         }
-        if let Some(e) = &self.error {
-            row(f, "stopped early", e.clone())?;
+        if let Some(e) = self.stop.error() {
+            row(f, "stopped early", e)?;
         }
+        Ok(())
+    }
+}
+
+impl InsertionSummary {
+    /// The insertion's lines of the summary's text.
+    fn fmt_rows(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = self;
+        row(
+            f,
+            "insertion",
+            format!(
+                "{} — depth {:.2} mm (max {:.2} mm), time {}",
+                if p.success { "success" } else { "FAILED" },
+                1e3 * p.insertion_depth_m,
+                1e3 * p.max_insertion_depth_m,
+                p.time_to_insert_s
+                    .map_or("—".into(), |t| format!("{t:.3} s"))
+            ),
+        )?;
+        if let (true, Some(t), Some(d)) = (p.jammed, p.jam_time_s, p.jam_depth_m) {
+            row(
+                f,
+                if p.wedged { "wedged" } else { "jammed" },
+                format!("at t = {t:.3} s, depth {:.2} mm", 1e3 * d),
+            )?;
+        }
+        row(
+            f,
+            "peak force total/lat/axial",
+            format!(
+                "{:.2} / {:.2} / {:.2} N (mean {:.2} N, impulse {:.3} N·s)",
+                p.peak_contact_force_n,
+                p.peak_lateral_force_n,
+                p.peak_axial_force_n,
+                p.mean_contact_force_n,
+                p.contact_impulse_ns
+            ),
+        )?;
+        row(
+            f,
+            "peak F/T",
+            format!("{:.2} N, {:.3} N·m", p.peak_ft_force_n, p.peak_ft_torque_nm),
+        )?;
+        row(
+            f,
+            "object displacement (sim)",
+            format!("{:.4} mm", 1e3 * p.object_displacement_m),
+        )?;
+        row(
+            f,
+            "joint deflection (max)",
+            format!("{:.4} mrad", 1e3 * p.max_joint_deflection_rad),
+        )?;
         Ok(())
     }
 }
@@ -345,7 +345,7 @@ impl fmt::Display for Summary {
 pub struct FinalState {
     pub q: CellVector,
     pub k_joint: CellVector,
-    pub k_cms: [f64; 2],
+    pub k_cms: Option<[f64; 2]>,
     pub k_c: Matrix6,
     pub e_k: f64,
     /// Σ_obj and Σ_T in the world at `q`.
@@ -380,7 +380,6 @@ impl Summary {
         physics: Option<InsertionSummary>,
         last: &FinalState,
         stop: Stop,
-        error: Option<String>,
     ) -> Summary {
         let wall_time_s = info.wall_time_s;
         let duration_s = m.steps as f64 / info.rate_hz;
@@ -424,8 +423,6 @@ impl Summary {
                         .and_then(|p| p.implausible(info.force_bound_n)),
                 )
                 .collect(),
-            error,
-            interrupted: stop.signal().is_some(),
             stop,
             time_series: m.series.clone(),
             naturalness,

@@ -7,12 +7,11 @@
 //! events, poses, forces and depths are of it; the controller's own diagnostics (e_K, K_c, task
 //! errors) describe the state at `t_control`, which is when the summary's time series places them.
 
-use cdsim_controller::controller::Diagnostics;
-use cdsim_controller::interface::JointCommand;
+use cdsim_controller::interface::{Diagnostics, JointCommand};
 
 use crate::error::Error;
-use crate::run::events::Event;
-use crate::run::plant::Sample;
+use crate::interface::events::Event;
+use crate::interface::plant::Sample;
 use crate::scenario::scene::TipState;
 
 /// One tick as the observers see it.
@@ -39,10 +38,10 @@ pub struct Tick<'a> {
 pub struct TickOutput {
     /// The joint-impedance command sent to the plant.
     pub command: JointCommand,
-    /// The common mode stiffnesses behind it (NaN for a controller without them).
-    pub k_cms: [f64; 2],
+    /// The common mode stiffnesses behind it (`None` for a controller without them).
+    pub k_cms: Option<[f64; 2]>,
     /// The controller's own diagnostics, or the loop's evaluation of the command where the
-    /// controller has none ([`TickOutput::reported`]).
+    /// controller has none ([`TickOutput::reported`]; its `task_priority` is then `None`).
     pub diagnostics: Diagnostics,
     /// Whether `diagnostics` came from the controller.
     pub reported: bool,

@@ -47,7 +47,7 @@ pub trait Plant {
     fn advance(&mut self, cmd: &JointCommand, dt: f64) -> Result<&Sample, Error>;
 }
 
-/// What a plant measured: the state at the end of a tick (at [`crate::run::observer::Tick::t`]), or
+/// What a plant measured: the state at the end of a tick (at [`crate::interface::observer::Tick::t`]), or
 /// at t = 0 before the first. Poses are in the world frame.
 #[derive(Clone, Debug, Default)]
 pub struct Sample {

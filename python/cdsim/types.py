@@ -1,0 +1,164 @@
+"""The typed shapes of cdsim's Python surface: what :class:`cdsim.Sim` observes, what a command
+is, and the run's summary (the JSON ``cdsim run --summary`` writes, ``docs/reference.md`` lists
+every key with its unit). ``Summary.__required_keys__`` and ``__optional_keys__`` are checked
+against a real summary by the tests, so a key renamed on the Rust side fails them.
+
+Frames and units: SI; ``T_world_obj``, ``T_world_tool`` are 4×4 homogeneous transforms of Σ_obj
+and Σ_T in the world; twists and wrenches are ``[linear; angular]``; joints are arm A's 7 then
+arm B's 7.
+"""
+
+from __future__ import annotations
+
+from typing import Any, List, Literal, Optional, Tuple, TypedDict
+
+import numpy as np
+
+__all__ = ["Plant", "Mode", "StopKind", "Observation", "Command", "Stop", "TimeSeries", "Summary"]
+
+#: The plant a run simulates.
+Plant = Literal["physics", "kinematic"]
+#: The paper's controller's mode.
+Mode = Literal["cds_cms", "cms_only", "fixed"]
+#: How a run ended.
+StopKind = Literal["completed", "interrupted", "closed", "diverged", "failed"]
+
+
+class Observation(TypedDict):
+    """What :meth:`cdsim.Sim.reset` and :meth:`cdsim.Sim.step` return after each control tick."""
+
+    t: float
+    q: np.ndarray
+    qdot: np.ndarray
+    T_world_obj: np.ndarray
+    T_world_tool: np.ndarray
+    #: ``[force; torque]`` in the F/T sensor's frame; ``None`` on the kinematic plant.
+    wrench: Optional[np.ndarray]
+    depth: float
+    lateral: float
+    tilt: float
+    force_axial: float
+    force_lateral: float
+    in_contact: bool
+    inserted: bool
+    jammed: bool
+    done: bool
+
+
+class _CommandRequired(TypedDict):
+    q_cmd: np.ndarray
+    k_joint: np.ndarray
+
+
+class Command(_CommandRequired, total=False):
+    """A joint-impedance command: rest angles and stiffness (14 each), optionally their rate,
+    the damping ratio ζ per joint and a feed-forward torque; the paper's controller's command
+    also carries what it computed (``e_K``, ``K_c``, ``k_cms``, ``diagnostics``)."""
+
+    qdot_cmd: np.ndarray
+    damping: Optional[np.ndarray]
+    tau_ff: np.ndarray
+    e_K: float
+    K_c: np.ndarray
+    k_cms: Optional[Tuple[float, float]]
+    diagnostics: Any
+
+
+class _StopRequired(TypedDict):
+    kind: StopKind
+
+
+class Stop(_StopRequired, total=False):
+    """How a run ended: ``t`` for any stop before the end; ``signal`` (interrupted), ``cause``
+    (diverged, failed), ``during`` (failed: ``controller``, ``plant`` or ``observer``)."""
+
+    t: float
+    signal: Literal["SIGINT", "SIGTERM"]
+    cause: str
+    during: Literal["controller", "plant", "observer"]
+
+
+class _TimeSeriesRequired(TypedDict):
+    rate_hz: float
+    t: List[float]
+    e_K: List[float]
+
+
+class TimeSeries(_TimeSeriesRequired, total=False):
+    """The sampled series; ``k_cms1``/``k_cms2`` only for a controller with them."""
+
+    k_cms1: List[float]
+    k_cms2: List[float]
+
+
+class Timing(TypedDict):
+    wall_time_s: float
+    real_time_factor: float
+
+
+class _SummaryRequired(TypedDict):
+    scenario: str
+    description: str
+    controller: str
+    mode: Optional[Mode]
+    controller_parameters: Any
+    plant: Plant
+    duration_s: float
+    control_rate_hz: float
+    e_K_initial: Optional[float]
+    e_K_final: float
+    e_K_min: float
+    q_a_final: List[float]
+    q_b_final: List[float]
+    K_joint_final: List[float]
+    K_c_final: List[List[float]]
+    K_des: List[List[float]]
+    object_position_drift_m: float
+    relative_pose_error_m: float
+    relative_pose_error_rad: float
+    relative_pose_error_hold_m: float
+    relative_pose_error_hold_rad: float
+    measured_relative_pose_error_m: float
+    measured_relative_pose_error_rad: float
+    max_joint_excursion_rad: float
+    steps: int
+    warnings: List[str]
+    error: Optional[str]
+    interrupted: bool
+    stop: Stop
+    time_series: TimeSeries
+    posture_change_max_rad: List[float]
+    posture_change_rms_rad: List[float]
+    joint_limit_margin_min: float
+    manipulability_initial: List[float]
+    manipulability_final: List[float]
+    gravity_effort_ratio: float
+    timing: Timing
+
+
+class Summary(_SummaryRequired, total=False):
+    """The run summary: the keys above always; the common mode stiffnesses and the joint-limit
+    share for a controller that reports them; the insertion metrics on the physics plant."""
+
+    k_cms_initial: List[float]
+    k_cms_final: List[float]
+    joint_limit_active_fraction: float
+    success: bool
+    insertion_depth_m: float
+    max_insertion_depth_m: float
+    time_to_insert_s: Optional[float]
+    first_contact_s: Optional[float]
+    jammed: bool
+    jam_time_s: Optional[float]
+    jam_depth_m: Optional[float]
+    wedged: bool
+    peak_contact_force_n: float
+    peak_lateral_force_n: float
+    peak_axial_force_n: float
+    mean_contact_force_n: float
+    contact_impulse_ns: float
+    insertion_work_j: float
+    peak_ft_force_n: float
+    peak_ft_torque_nm: float
+    object_displacement_m: float
+    max_joint_deflection_rad: float

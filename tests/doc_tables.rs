@@ -1,0 +1,165 @@
+//! The docs' tables that a command makes are that command's output: each is regenerated here and
+//! compared cell by cell with the markdown in the repository, so an edited figure, or a change
+//! of the physics that moves one, fails until the table is regenerated with the command it names.
+//!
+//! - `docs/results.md`: `cdsim compare assets/scenarios/hole_{x,y,z}.toml` (12 physics runs);
+//! - `README.md`, "Results at a glance": the same runs, e_K of three modes and two lateral peaks;
+//! - `docs/physics.md`: `cdsim converge assets/scenarios/hole_z.toml` (every column but the wall
+//!   time, which is the machine's).
+
+use std::path::Path;
+
+use cdsim::run::Registry;
+use cdsim::studies::converge::{self, Study};
+
+fn doc(path: &str) -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap()
+}
+
+/// The rows of the markdown table whose header line is `header` (trimmed), without the header
+/// and the rule.
+fn table_after<'a>(text: &'a str, header: &str) -> Vec<&'a str> {
+    let mut lines = text.lines().skip_while(|l| l.trim() != header.trim());
+    assert!(lines.next().is_some(), "no table headed `{header}`");
+    lines
+        .skip(1)
+        .take_while(|l| l.starts_with('|'))
+        .map(str::trim)
+        .collect()
+}
+
+fn cells(row: &str) -> Vec<&str> {
+    row.trim_matches('|').split('|').map(str::trim).collect()
+}
+
+/// `Ok` when the documented rows are the command's, cell by cell, with the columns `skip` left
+/// out (the machine's wall time); else the first difference, naming row and column.
+fn agree(
+    documented: &[&str],
+    generated: &[String],
+    header: &str,
+    skip: &[usize],
+) -> Result<(), String> {
+    if documented.len() != generated.len() {
+        return Err(format!(
+            "{} documented rows, the command gives {}",
+            documented.len(),
+            generated.len()
+        ));
+    }
+    let names = cells(header);
+    for (d, g) in documented.iter().zip(generated) {
+        let (d, g) = (cells(d), cells(g));
+        for (j, (a, b)) in d.iter().zip(&g).enumerate() {
+            if !skip.contains(&j) && a != b {
+                return Err(format!(
+                    "row `{}`, column `{}`: the doc says {a}, the command gives {b}",
+                    g.first().copied().unwrap_or(""),
+                    names.get(j).copied().unwrap_or("?")
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn the_agreement_check_fails_on_one_edited_figure() {
+    let header = "| a | b | wall |";
+    let rows = [
+        "| x | 1.35 | 0.8 |".to_owned(),
+        "| y | 2.48 | 1.1 |".to_owned(),
+    ];
+    let doc = format!("{header}\n|---|---|---|\n{}\n{}\n\ntext", rows[0], rows[1]);
+    let documented = table_after(&doc, header);
+    assert_eq!(agree(&documented, &rows, header, &[2]), Ok(()));
+    let edited = doc.replace("2.48", "2.47");
+    let e = agree(&table_after(&edited, header), &rows, header, &[2]).unwrap_err();
+    assert!(
+        e.contains("row `y`, column `b`") && e.contains("2.47") && e.contains("2.48"),
+        "{e}"
+    );
+    // The skipped column is the machine's: it may differ.
+    let slower = doc.replace("0.8 |", "0.9 |");
+    assert_eq!(
+        agree(&table_after(&slower, header), &rows, header, &[2]),
+        Ok(())
+    );
+}
+
+#[test]
+fn the_compare_tables_of_results_and_readme_are_the_command_s() {
+    let assets = cdsim_suite::assets().join("scenarios");
+    let paths: Vec<_> = ["hole_x", "hole_y", "hole_z"]
+        .iter()
+        .map(|n| assets.join(format!("{n}.toml")))
+        .collect();
+    let mut out = Vec::new();
+    cdsim::studies::compare::compare_modes(&paths, None, &Registry::builtin(), &mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let generated: Vec<String> = lines.skip(1).map(str::to_owned).collect();
+    let results = doc("docs/results.md");
+    agree(&table_after(&results, header), &generated, header, &[]).unwrap_or_else(|e| {
+        panic!("docs/results.md, the `cdsim compare` table: {e}; regenerate it with the command")
+    });
+
+    // The README's digest of the same runs: e_K of cds_cms, cms_only and the same-trace fixed
+    // profile, the paper's, and the lateral peaks of cds_cms and fixed.
+    let readme_header = "| scenario | e_K final cds_cms | cms_only | fixed (same trace) | the paper | peak lateral force cds_cms / fixed |";
+    let row = |scenario: &str, mode: &str| -> Vec<String> {
+        generated
+            .iter()
+            .map(|r| cells(r).into_iter().map(str::to_owned).collect::<Vec<_>>())
+            .find(|c| c[0] == scenario && c[1].starts_with(mode))
+            .unwrap_or_else(|| panic!("no {scenario} {mode} row"))
+    };
+    let digest: Vec<String> = ["hole_x", "hole_y", "hole_z"]
+        .iter()
+        .map(|s| {
+            let paper = cdsim::scenario::paper::paper_e_k(s)
+                .map_or("—".to_owned(), |p| format!("{:.0} %", 100.0 * p));
+            format!(
+                "| {s} | {} | {} | {} | {paper} | {} / {} N |",
+                row(s, "cds_cms")[2],
+                row(s, "cms_only")[2],
+                row(s, "fixed")[2],
+                row(s, "cds_cms")[6],
+                row(s, "fixed")[6]
+            )
+        })
+        .collect();
+    let readme = doc("README.md");
+    agree(
+        &table_after(&readme, readme_header),
+        &digest,
+        readme_header,
+        &[],
+    )
+    .unwrap_or_else(|e| {
+        panic!("README.md, \"Results at a glance\": {e}; regenerate it from `cdsim compare`")
+    });
+}
+
+#[test]
+fn the_convergence_table_of_physics_is_the_command_s() {
+    let s = cdsim_suite::load("hole_z");
+    let mut out = Vec::new();
+    let rows = converge::run(&s, &Study::default(), &mut out, None).unwrap();
+    let generated: Vec<String> = rows.iter().map(converge::Row::markdown).collect();
+    let header = converge::HEADER.lines().next().unwrap();
+    let wall = cells(header).len() - 1;
+    agree(
+        &table_after(&doc("docs/physics.md"), header),
+        &generated,
+        header,
+        &[wall],
+    )
+    .unwrap_or_else(|e| {
+        panic!(
+            "docs/physics.md, the `cdsim converge` table: {e}; regenerate it with \
+                 `cdsim converge assets/scenarios/hole_z.toml`"
+        )
+    });
+}
