@@ -10,11 +10,13 @@ arm B's 7.
 
 from __future__ import annotations
 
-from typing import Any, List, Literal, Optional, Tuple, TypedDict
+from typing import Any, List, Literal, Optional, Tuple, TypedDict, Union
 
 import numpy as np
 
-__all__ = ["Plant", "Mode", "StopKind", "Observation", "Command", "Stop", "TimeSeries", "Summary"]
+__all__ = [
+    "Plant", "Mode", "StopKind", "Observation", "Command", "Divergence", "Stop", "TimeSeries", "Summary",
+]
 
 #: The plant a run simulates.
 Plant = Literal["physics", "kinematic"]
@@ -68,13 +70,24 @@ class _StopRequired(TypedDict):
     kind: StopKind
 
 
+class Divergence(TypedDict, total=False):
+    """How the simulation diverged: ``what`` (``not_finite`` or ``too_fast``), the ``joint``
+    (1–14, arm A first) and, for ``too_fast``, its ``speed`` and the ``limit`` (rad/s)."""
+
+    what: Literal["not_finite", "too_fast"]
+    joint: int
+    speed: float
+    limit: float
+
+
 class Stop(_StopRequired, total=False):
     """How a run ended: ``t`` for any stop before the end; ``signal`` (interrupted), ``cause``
-    (diverged, failed), ``during`` (failed: ``controller``, ``plant`` or ``observer``)."""
+    (a :class:`Divergence` when diverged, the error's message when failed), ``during`` (failed:
+    ``controller``, ``plant`` or ``observer``)."""
 
     t: float
     signal: Literal["SIGINT", "SIGTERM"]
-    cause: str
+    cause: Union[Divergence, str]
     during: Literal["controller", "plant", "observer"]
 
 

@@ -257,6 +257,7 @@ def test_a_run_that_diverges_raises_run_stopped_with_the_summary():
     with pytest.raises(cdsim.RunStopped) as e:
         cdsim.run(scenario("hole_z"), overrides={**SHORT, "physics.max_joint_speed": 1e-9})
     assert e.value.stop["kind"] == "diverged" and e.value.summary["stop"] == e.value.stop
+    assert e.value.stop["cause"]["what"] == "too_fast" and 1 <= e.value.stop["cause"]["joint"] <= 14
     assert e.value.summary["steps"] < 2000
 
 

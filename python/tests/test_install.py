@@ -18,13 +18,13 @@ SCRIPT = textwrap.dedent(
     import cdsim, gymnasium as gym
     assert not os.path.exists(os.path.join(os.getcwd(), "assets")), "run from outside the repo"
     assert "site-packages" in cdsim.__file__, cdsim.__file__
-    short = {"task.duration": 0.5, "task.hold": 0.1, "task.insertion_time": 0.3}
-    s = cdsim.run(cdsim.scenario_path("hole_z"), overrides=short)
-    env = gym.make("cdsim/PegInHole-v0", overrides=short)
+    s = cdsim.run(cdsim.scenario_path("hole_z"))
+    env = gym.make("cdsim/PegInHole-v0")
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     env.close()
-    print(json.dumps({"steps": s["steps"], "stop": s["stop"]["kind"], "obs": len(obs)}))
+    print(json.dumps({"steps": s["steps"], "stop": s["stop"]["kind"], "success": s["success"],
+                      "obs": len(obs)}))
     """
 )
 
@@ -47,4 +47,5 @@ def test_a_fresh_venv_outside_the_repository_runs_hole_z_and_the_env(tmp_path):
     out = subprocess.run([python, "-c", SCRIPT], capture_output=True, text=True, cwd=elsewhere,
                          env={**env, "CDSIM_ASSETS": str(tmp_path / "cache")})
     assert out.returncode == 0, out.stderr[-3000:]
-    assert '"steps": 500' in out.stdout and '"stop": "completed"' in out.stdout, out.stdout
+    assert '"steps": 8000' in out.stdout and '"stop": "completed"' in out.stdout, out.stdout
+    assert '"success": true' in out.stdout, out.stdout

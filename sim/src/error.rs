@@ -43,7 +43,7 @@ pub enum Error {
     },
     /// The simulation diverged (NaN, a joint faster than `physics.max_joint_speed`).
     #[error("the simulation diverged: {0}")]
-    Diverged(String),
+    Diverged(Divergence),
     /// Writing the Rerun recording failed.
     #[error("{path}: recording: {message}")]
     Record { path: PathBuf, message: String },
@@ -78,6 +78,36 @@ pub enum Error {
     /// A command was asked for something the scenario cannot give (e.g. a probe time).
     #[error("{path}: {message}")]
     Request { path: PathBuf, message: String },
+}
+
+/// How a simulation diverged, joint by joint (1–14, arm A first, as the controller orders them).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "what", rename_all = "snake_case")]
+pub enum Divergence {
+    /// A joint's angle or velocity is not finite (NaN, ±∞).
+    NotFinite { joint: usize },
+    /// A joint moves faster than `physics.max_joint_speed` (rad/s).
+    TooFast {
+        joint: usize,
+        speed: f64,
+        limit: f64,
+    },
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Divergence::NotFinite { joint } => write!(f, "joint {joint} is not finite"),
+            Divergence::TooFast {
+                joint,
+                speed,
+                limit,
+            } => write!(
+                f,
+                "joint {joint} moves at {speed:.1} rad/s (limit {limit:.1})"
+            ),
+        }
+    }
 }
 
 /// A signal that stops a run: SIGINT (Ctrl-C) or SIGTERM (a CI timeout, a scheduler).

@@ -10,4 +10,4 @@ pub mod stop;
 
 pub use observer::{Observer, Tick, TickOutput};
 pub use plant::{Plant, PlantKind, Sample};
-pub use stop::{Signal, Stage, Stop};
+pub use stop::{Divergence, Signal, Stage, Stop};

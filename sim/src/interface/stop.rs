@@ -5,7 +5,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::error::Signal;
+pub use crate::error::{Divergence, Signal};
 
 /// Why a run ended. Times are the simulated time of the tick it ended at (s).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -19,7 +19,7 @@ pub enum Stop {
     /// The caller ended it before its last tick (Python's `Sim.close()`, a `Running` closed early).
     Closed { t: f64 },
     /// The simulation diverged (NaN, a joint faster than `physics.max_joint_speed`).
-    Diverged { t: f64, cause: String },
+    Diverged { t: f64, cause: Divergence },
     /// Something the loop drives failed: `during` says what.
     Failed {
         t: f64,
@@ -178,5 +178,26 @@ mod tests {
         })
         .unwrap();
         assert!(done["error"].is_null() && done["interrupted"] == false);
+        // A divergence is typed in the JSON too, and its sentence says the same.
+        let fast = S {
+            stop: Stop::Diverged {
+                t: 1.5,
+                cause: Divergence::TooFast {
+                    joint: 10,
+                    speed: 25.0,
+                    limit: 20.0,
+                },
+            },
+        };
+        let v = serde_json::to_value(&fast).unwrap();
+        assert_eq!(v["stop"]["kind"], "diverged");
+        assert_eq!(v["stop"]["cause"]["what"], "too_fast");
+        assert_eq!(v["stop"]["cause"]["joint"], 10);
+        assert_eq!(
+            v["error"],
+            "plant at t = 1.5000 s: the simulation diverged: joint 10 moves at 25.0 rad/s (limit 20.0)"
+        );
+        let back: S = serde_json::from_value(v).unwrap();
+        assert_eq!(back.stop, fast.stop);
     }
 }

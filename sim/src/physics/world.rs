@@ -13,7 +13,7 @@ use super::groups::Role;
 use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
 use super::units::{Units, mat3, rotation_matrix};
-use crate::error::{Error, Result};
+use crate::error::{Divergence, Error, Result};
 use crate::interface::plant::ContactReading;
 use crate::scenario::PhysicsSpec;
 use crate::scenario::loaded::Scenario;
@@ -421,13 +421,14 @@ impl CellWorld {
         let q = self.joint_angles();
         let v = self.joint_velocities();
         if let Some(i) = (0..CELL_DOF).find(|&i| !q[i].is_finite() || !v[i].is_finite()) {
-            return Err(Error::Diverged(format!("joint {i} is not finite")));
+            return Err(Error::Diverged(Divergence::NotFinite { joint: i + 1 }));
         }
         if let Some(i) = (0..CELL_DOF).find(|&i| v[i].abs() > self.spec.max_joint_speed) {
-            return Err(Error::Diverged(format!(
-                "joint {i} moves at {:.1} rad/s (limit {:.1})",
-                v[i], self.spec.max_joint_speed
-            )));
+            return Err(Error::Diverged(Divergence::TooFast {
+                joint: i + 1,
+                speed: v[i],
+                limit: self.spec.max_joint_speed,
+            }));
         }
         Ok(())
     }
