@@ -250,21 +250,21 @@ impl Run {
         }
         let t_control = state.step as f64 * self.dt();
         match self.advance(state, plant, controller, t_control) {
-            Ok(()) => self.observe(state, controller, observers),
+            Ok(out) => self.observe(state, &out, controller, observers),
             Err(stop) => state.end(stop),
         }
         !state.ended
     }
 
-    /// The controller's command, checked, and the plant's step: the tick's output and sample
-    /// kept in `s`, or how the run ends.
+    /// The controller's command, checked, and the plant's step: the tick's output (also kept in
+    /// `s`) with its sample in `s`, or how the run ends.
     fn advance(
         &self,
         s: &mut LoopState,
         plant: &mut dyn Plant,
         controller: &mut dyn Controller,
         t_control: f64,
-    ) -> Result<(), Stop> {
+    ) -> Result<TickOutput, Stop> {
         let failed = |during, cause: String| Stop::Failed {
             t: t_control,
             during,
@@ -300,7 +300,7 @@ impl Run {
         s.events.clear();
         s.detector.detect(t_control, t, sample, &tip, &mut s.events);
         s.measured.clone_from(sample);
-        Ok(())
+        Ok(out)
     }
 
     /// Every observer sees the tick `advance` made; the run ends after its last tick or at an
@@ -308,6 +308,7 @@ impl Run {
     fn observe(
         &self,
         s: &mut LoopState,
+        out: &TickOutput,
         controller: &dyn Controller,
         observers: &mut [&mut dyn Observer],
     ) {
@@ -317,9 +318,6 @@ impl Run {
         s.reports.clear();
         let reports = &mut s.reports;
         controller.report(&mut |key, value| reports.push((key, value)));
-        let Some(out) = s.last.as_ref() else {
-            return;
-        };
         let tick = Tick {
             step,
             t_control,
