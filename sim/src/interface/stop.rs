@@ -64,32 +64,10 @@ impl Stop {
         }
     }
 
-    /// When the run ended early (`None` for a completed run).
-    pub fn t(&self) -> Option<f64> {
-        match self {
-            Stop::Completed => None,
-            Stop::Interrupted { t, .. }
-            | Stop::Closed { t }
-            | Stop::Diverged { t, .. }
-            | Stop::Failed { t, .. } => Some(*t),
-        }
-    }
-
     /// The summary's `error` key: what stopped the run early, as a sentence (`None` if it
     /// completed).
     pub fn error(&self) -> Option<String> {
         (!self.completed()).then(|| self.to_string())
-    }
-
-    /// The summary's snake_case `stop.kind`.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            Stop::Completed => "completed",
-            Stop::Interrupted { .. } => "interrupted",
-            Stop::Closed { .. } => "closed",
-            Stop::Diverged { .. } => "diverged",
-            Stop::Failed { .. } => "failed",
-        }
     }
 }
 
