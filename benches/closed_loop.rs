@@ -45,6 +45,11 @@
 //!   build), so the paired figure is a whole hole_z run's instructions (`perf stat`, ±0.1 %):
 //!   7.73 / 7.59 / 7.54 G. The twin in the same session: free 38.0 against 12.7 µs (3.0×), in
 //!   contact 128.9 against 91.3 µs (1.41×); both ~1.3× slower than on 2026-12-18.
+//! - 2026-12-21, published robots (`cells`), `-- cell_tick --warm-up-time 1 --measurement-time
+//!   3`: free lwr 31.0, panda 52.7, panda_without_meshes 39.4, panda_decomposition 48.4, xarm7
+//!   34.1 µs; in contact (a second run) 124.7, 206.8, 196.6, 208.9, 72.0 µs. An hour later,
+//!   after the xArm7's new start posture, all in one run: free 24.6, 64.0, 29.6, 53.6, 28.3 µs;
+//!   in contact 120.1, 176.9, 161.8, 165.2, 98.7 µs (this VM drifts by 20–30 % in an hour).
 
 use cdsim::interface::plant::{ContactReading, Plant};
 use cdsim::physics::PhysicsPlant;
@@ -75,7 +80,19 @@ fn pressed_world(
     cdsim_controller::CellVector,
     cdsim_controller::CellVector,
 ) {
-    let s = cdsim_suite::load("hole_z");
+    pressed(&cdsim_suite::load("hole_z"), every_contact)
+}
+
+/// `s` run until the peg presses on the hole's bottom, and the controller's last command.
+fn pressed(
+    s: &cdsim::Scenario,
+    every_contact: bool,
+) -> (
+    PhysicsPlant,
+    cdsim_controller::CellVector,
+    cdsim_controller::CellVector,
+) {
+    let s = s.clone();
     let mut edits = vec![
         ("task.depth", (s.spec().hole.depth + 0.003).into()),
         ("task.misalignment_offset", cdsim_suite::array(&[0.0; 2])),
@@ -161,5 +178,70 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The cells of published robots beside the LWR's, free and pressed into the hole's bottom, in
+/// one run: the Panda's 9 hulls (plus 8 primitive boxes of the fingers), the same Panda without
+/// its meshes (what the cell simulated before it read them), as V-HACD decompositions (65
+/// pieces), and the xArm7's 8 hulls (4003 vertices).
+fn cells(c: &mut Criterion) {
+    let hollow = |s: cdsim::Scenario| {
+        let mut s = s;
+        for arm in &mut s.arms {
+            std::sync::Arc::make_mut(arm).meshes.clear();
+        }
+        s
+    };
+    let decomposed = |s: cdsim::Scenario| {
+        cdsim_suite::edit(
+            &s,
+            &[
+                ("arm_a.collision", "decomposition".into()),
+                ("arm_b.collision", "decomposition".into()),
+            ],
+        )
+    };
+    // Loaded up front: a cell's load is 0.02 s from the mesh cache (the first V-HACD, ~5 s).
+    let cells: Vec<(&str, cdsim::Scenario)> = vec![
+        ("lwr", cdsim_suite::load("hole_z")),
+        ("panda", cdsim_suite::load("panda_hole_z")),
+        (
+            "panda_without_meshes",
+            hollow(cdsim_suite::load("panda_hole_z")),
+        ),
+        (
+            "panda_decomposition",
+            decomposed(cdsim_suite::load("panda_hole_z")),
+        ),
+        ("xarm7", cdsim_suite::load("xarm7_hole_z")),
+    ];
+    let mut reading = ContactReading::default();
+    let mut g = c.benchmark_group("cell_tick_free");
+    for (name, scenario) in &cells {
+        let mut free = None;
+        g.bench_function(*name, |b| {
+            let (p, q0, k0) = free.get_or_insert_with(|| {
+                let run = Run::new(scenario, None).unwrap();
+                (plant(&run), run.q0, run.k_joint0)
+            });
+            b.iter(|| {
+                p.world.set_impedance(q0, k0);
+                p.world.advance(1e-3, &mut reading).unwrap()
+            })
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("cell_tick_in_contact");
+    for (name, scenario) in &cells {
+        let mut world = None;
+        g.bench_function(*name, |b| {
+            let (p, q, k) = world.get_or_insert_with(|| pressed(scenario, false));
+            b.iter(|| {
+                p.world.set_impedance(q, k);
+                p.world.advance(1e-3, &mut reading).unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, cells);
 criterion_main!(benches);

@@ -4,6 +4,7 @@
 //!
 //! - `docs/results.md`: `cdsim compare assets/scenarios/hole_{x,y,z}.toml` (12 physics runs);
 //! - `README.md`, "Results at a glance": the same runs, e_K of three modes and two lateral peaks;
+//! - `docs/results.md`, "Robots": `cdsim compare` of the Panda, xArm7 and mixed cells;
 //! - `docs/physics.md`: `cdsim converge assets/scenarios/hole_z.toml` (every column but the wall
 //!   time, which is the machine's).
 
@@ -139,6 +140,26 @@ fn the_compare_tables_of_results_and_readme_are_the_command_s() {
     )
     .unwrap_or_else(|e| {
         panic!("README.md, \"Results at a glance\": {e}; regenerate it from `cdsim compare`")
+    });
+}
+
+#[test]
+fn the_robots_compare_table_of_results_is_the_command_s() {
+    let assets = cdsim_suite::assets().join("scenarios");
+    let paths: Vec<_> = ["panda_hole_z", "xarm7_hole_z", "xarm7_panda_hole_z"]
+        .iter()
+        .map(|n| assets.join(format!("{n}.toml")))
+        .collect();
+    let mut out = Vec::new();
+    cdsim::studies::compare::compare_modes(&paths, None, &Registry::builtin(), &mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let generated: Vec<String> = lines.skip(1).map(str::to_owned).collect();
+    let results = doc("docs/results.md");
+    let section = &results[results.find("## Robots").expect("a Robots section")..];
+    agree(&table_after(section, header), &generated, header, &[]).unwrap_or_else(|e| {
+        panic!("docs/results.md, \"Robots\": {e}; regenerate it with the `cdsim compare` it names")
     });
 }
 

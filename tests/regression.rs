@@ -40,6 +40,21 @@ fn hole_z_matches_its_baseline() {
     check_scenario("hole_z");
 }
 
+#[test]
+fn panda_hole_z_matches_its_baseline() {
+    check_scenario("panda_hole_z");
+}
+
+#[test]
+fn xarm7_hole_z_matches_its_baseline() {
+    check_scenario("xarm7_hole_z");
+}
+
+#[test]
+fn xarm7_panda_hole_z_matches_its_baseline() {
+    check_scenario("xarm7_panda_hole_z");
+}
+
 /// hole_z's cds_cms baseline, a fresh run of hole_z with `edit` applied, and the metrics of
 /// that run past their tolerance.
 fn check_edited(edit: (&str, toml::Value)) -> (baseline::ModeBaseline, Summary, Vec<String>) {

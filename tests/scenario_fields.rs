@@ -49,6 +49,38 @@ const fn change(field: &'static str, value: &'static str, probe: Probe) -> Chang
 /// A copy of the arm URDF with `lwr_link_3` twice as heavy (for `cell.urdf`).
 const HEAVIER_URDF: &str = "<heavier urdf>";
 
+/// The vendored Panda's URDF and its package folder (absolute paths, written at run time).
+const PANDA_URDF: &str = "<panda urdf>";
+const VENDORED: &str = "<vendored packages>";
+
+/// hole_z's cell made of two Pandas (the settings of assets/scenarios/panda_hole_z.toml): the
+/// context of the fields that only act on a robot with meshes and a hand.
+const PANDA: &[(&str, &str)] = &[
+    ("cell.urdf", PANDA_URDF),
+    ("cell.base_link", "\"panda_link0\""),
+    ("cell.flange_link", "\"panda_link8\""),
+    ("cell.packages", VENDORED),
+    (
+        "arm_a.q_init",
+        "[-0.5698441809, -0.7827777539, 0.5360524352, -2.3212539677, 2.1484595431, 2.9507043956, 1.3581803997]",
+    ),
+    (
+        "arm_b.q_init",
+        "[-0.6694591521, -0.7939550726, 0.5985726293, -2.3113928921, 2.1392293859, 2.8984122734, 1.4115818650]",
+    ),
+    ("object.flange_to_object.xyz", "[0.0, 0.0, 0.15]"),
+    ("tool.flange_to_tool.xyz", "[0.0, 0.0, 0.18]"),
+];
+
+const fn on_panda(field: &'static str, value: &'static str, probe: Probe) -> Change {
+    Change {
+        field,
+        value,
+        probe,
+        context: PANDA,
+    }
+}
+
 use Probe::*;
 const CHANGES: &[Change] = &[
     change("name", "\"renamed\"", Kinematic),
@@ -58,6 +90,40 @@ const CHANGES: &[Change] = &[
     // link 7 without offset): the effect is that the scenario is refused.
     change("cell.base_link", "\"lwr_link_1\"", Report),
     change("cell.flange_link", "\"lwr_link_6\"", Report),
+    // A folder without the meshes: the scenario is refused, naming the mesh.
+    on_panda(
+        "cell.packages",
+        "{ example-robot-data = \"/nonexistent\" }",
+        Report,
+    ),
+    change("arm_a.urdf", HEAVIER_URDF, World),
+    change("arm_a.base_link", "\"lwr_link_1\"", Report),
+    change("arm_a.flange_link", "\"lwr_link_6\"", Report),
+    on_panda(
+        "arm_a.flange_fixed_joints",
+        "{ panda_finger_joint1 = 0.02 }",
+        World,
+    ),
+    // The Panda file has no joint outside the arm: a name is refused (the dual-arm test
+    // shows a value's effect).
+    on_panda("arm_a.fixed_joints", "{ head_pan = 0.5 }", Report),
+    on_panda("arm_a.collision", "\"decomposition\"", World),
+    change("arm_b.urdf", HEAVIER_URDF, World),
+    change("arm_b.base_link", "\"lwr_link_1\"", Report),
+    change("arm_b.flange_link", "\"lwr_link_6\"", Report),
+    on_panda(
+        "arm_b.flange_fixed_joints",
+        "{ panda_finger_joint1 = 0.02 }",
+        World,
+    ),
+    on_panda("arm_b.fixed_joints", "{ head_pan = 0.5 }", Report),
+    on_panda("arm_b.collision", "\"decomposition\"", World),
+    // Where `cdsim place` puts the mouth: inspect reports how far the start is from it.
+    change(
+        "object.world_pose",
+        "{ xyz = [0.5, 0.0, 0.65], rpy = [0.0, 1.5707963267948966, 0.0] }",
+        Report,
+    ),
     change("arm_a.base.xyz", "[0.0, 0.01, 0.0]", Report),
     change("arm_a.base.rpy", "[0.0, 0.0, 0.01]", Report),
     change(
@@ -217,6 +283,21 @@ fn scenario(dir: &Path, tag: &str, settings: &[(&str, &str)]) -> cdsim::Result<S
                 &mut doc,
                 path,
                 &format!("{:?}", heavier.display().to_string()),
+            );
+        } else if *value == PANDA_URDF {
+            let panda = root()
+                .join("assets/robots/example-robot-data/robots/panda_description/urdf/panda.urdf");
+            set(
+                &mut doc,
+                path,
+                &format!("{:?}", panda.display().to_string()),
+            );
+        } else if *value == VENDORED {
+            let dir = root().join("assets/robots/example-robot-data");
+            set(
+                &mut doc,
+                path,
+                &format!("{{ example-robot-data = {:?} }}", dir.display().to_string()),
             );
         } else {
             set(&mut doc, path, value);

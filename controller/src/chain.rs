@@ -101,10 +101,7 @@ impl SerialChain {
         let source = source.as_ref().to_owned();
         for link in [base_link, tip_link] {
             if !robot.links.iter().any(|l| l.name == link) {
-                return Err(Error::MissingLink {
-                    path: source,
-                    link: link.to_owned(),
-                });
+                return Err(missing_link(robot, &source, link));
             }
         }
         let path = joint_path(robot, &source, base_link, tip_link)?;
@@ -142,7 +139,10 @@ impl SerialChain {
                     return Err(Error::UnsupportedJoint {
                         path: source,
                         joint: joint.name.clone(),
-                        kind: format!("{other:?}").to_lowercase(),
+                        what: format!(
+                            "is of type {}, on the chain `{base_link}` → `{tip_link}`",
+                            format!("{other:?}").to_lowercase()
+                        ),
                     });
                 }
             }
@@ -156,10 +156,18 @@ impl SerialChain {
         if joints.len() != ARM_DOF {
             return Err(Error::DofCount {
                 path: source,
-                base: base_link.to_owned(),
-                tip: tip_link.to_owned(),
+                chain: format!("`{base_link}` → `{tip_link}`"),
                 found: joints.len(),
                 expected: ARM_DOF,
+                joints: if joints.is_empty() {
+                    "none".into()
+                } else {
+                    joints
+                        .iter()
+                        .map(|j| format!("`{}`", j.name))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                },
             });
         }
         Ok(Self {
@@ -199,6 +207,34 @@ impl SerialChain {
     /// Velocity limits, rad/s.
     pub fn velocity_limits(&self) -> [f64; ARM_DOF] {
         std::array::from_fn(|i| self.joints[i].limits.velocity)
+    }
+}
+
+/// `link` is not in `robot`: the error, with the links whose names contain it (or start like
+/// it), which is what a user meant.
+fn missing_link(robot: &Robot, source: &Path, link: &str) -> Error {
+    let stem = link.split('_').next().unwrap_or(link);
+    let named = |keep: &dyn Fn(&str) -> bool| -> Vec<String> {
+        robot
+            .links
+            .iter()
+            .filter(|l| keep(&l.name))
+            .take(8)
+            .map(|l| format!("`{}`", l.name))
+            .collect()
+    };
+    let mut like = named(&|n| n.contains(link));
+    if like.is_empty() {
+        like = named(&|n| n.starts_with(stem));
+    }
+    Error::MissingLink {
+        path: source.to_owned(),
+        link: link.to_owned(),
+        similar: if like.is_empty() {
+            String::new()
+        } else {
+            format!("; links named like it: {}", like.join(", "))
+        },
     }
 }
 
@@ -280,6 +316,14 @@ fn revolute_axis_and_limits(
             "position limits [{}, {}] are not an interval",
             limits.lower, limits.upper
         ));
+    }
+    let l = &joint.limit;
+    if joint.joint_type == JointType::Revolute
+        && [l.lower, l.upper, l.effort, l.velocity] == [0.0; 4]
+    {
+        return Err(
+            "has no <limit>: a revolute joint needs lower, upper, effort and velocity".into(),
+        );
     }
     if !(limits.velocity > 0.0 && limits.velocity.is_finite()) {
         return Err(format!(

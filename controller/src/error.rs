@@ -7,8 +7,13 @@ use std::path::PathBuf;
 pub enum Error {
     #[error("{path}: cannot read URDF: {message}")]
     Urdf { path: PathBuf, message: String },
-    #[error("{path}: link `{link}` not found in the URDF")]
-    MissingLink { path: PathBuf, link: String },
+    #[error("{path}: link `{link}` not found in the URDF{similar}")]
+    MissingLink {
+        path: PathBuf,
+        link: String,
+        /// `"; links named like it: `a`, `b`"`, or empty.
+        similar: String,
+    },
     #[error("{path}: no joint path from base link `{base}` to tip link `{tip}`")]
     NoChain {
         path: PathBuf,
@@ -16,20 +21,25 @@ pub enum Error {
         tip: String,
     },
     #[error(
-        "{path}: joint `{joint}` is of type {kind}; only revolute and fixed joints are supported"
+        "{path}: joint `{joint}` {what}; the chain must be 7 revolute joints (and any fixed ones)"
     )]
     UnsupportedJoint {
         path: PathBuf,
         joint: String,
-        kind: String,
+        /// `` is of type prismatic, on the chain `base` → `tip` ``.
+        what: String,
     },
-    #[error("{path}: the chain `{base}` → `{tip}` has {found} movable joints, expected {expected}")]
+    #[error(
+        "{path}: the chain {chain} has {found} revolute joints ({joints}), expected {expected}"
+    )]
     DofCount {
         path: PathBuf,
-        base: String,
-        tip: String,
+        /// `` `base` → `tip` ``.
+        chain: String,
         found: usize,
         expected: usize,
+        /// The revolute joints found, base first, comma-separated.
+        joints: String,
     },
     #[error("{path}: joint `{joint}`: {message}")]
     BadJoint {

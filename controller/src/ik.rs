@@ -87,3 +87,75 @@ pub fn solve(
         iterations: opts.max_iterations,
     })
 }
+
+/// The smallest distance of `q` to its position limits (rad; +∞ for a chain of continuous
+/// joints).
+pub fn limit_margin(chain: &SerialChain, q: &ArmVector) -> f64 {
+    let (lo, hi) = chain.position_limits();
+    (0..ARM_DOF)
+        .map(|i| (q[i] - lo[i]).min(hi[i] - q[i]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Every distinct solution of `t_base_tip` that `starts` deterministic starts (spread over 80 %
+/// of each joint's range, ±π for a continuous joint; `seed` picks them) reach, largest
+/// joint-limit margin first; the error, when none does, is the nearest start's residual.
+pub fn solve_all(
+    chain: &SerialChain,
+    t_base_tip: &Isometry3<f64>,
+    starts: usize,
+    seed: u64,
+    what: &str,
+) -> Result<Vec<(ArmVector, f64)>> {
+    let (lo, hi) = chain.position_limits();
+    let mut state = seed ^ 0x9e37_79b9_7f4a_7c15;
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut found: Vec<(ArmVector, f64)> = Vec::new();
+    let mut nearest: Option<Error> = None;
+    for _ in 0..starts {
+        let q0 = ArmVector::from_fn(|i, _| {
+            let (l, h) = if lo[i].is_finite() && hi[i].is_finite() {
+                (lo[i], hi[i])
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            };
+            let mid = 0.5 * (l + h);
+            mid + 0.8 * (h - l) * (uniform() - 0.5)
+        });
+        match solve(chain, t_base_tip, &q0, &q0, &IkOptions::default(), what) {
+            Ok(q) => {
+                if !found.iter().any(|(f, _)| (f - q).amax() < 1e-4) {
+                    found.push((q, limit_margin(chain, &q)));
+                }
+            }
+            Err(e) => {
+                let worse = match (&nearest, &e) {
+                    (
+                        Some(Error::Unreachable { residual_m: a, .. }),
+                        Error::Unreachable { residual_m: b, .. },
+                    ) => b < a,
+                    (None, _) => true,
+                    _ => false,
+                };
+                if worse {
+                    nearest = Some(e);
+                }
+            }
+        }
+    }
+    if found.is_empty() {
+        return Err(nearest.unwrap_or(Error::Unreachable {
+            what: what.to_owned(),
+            residual_m: f64::INFINITY,
+            residual_rad: f64::INFINITY,
+            iterations: 0,
+        }));
+    }
+    found.sort_by(|a, b| b.1.total_cmp(&a.1));
+    Ok(found)
+}

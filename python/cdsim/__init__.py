@@ -222,13 +222,13 @@ def _with_summary(e: BaseException) -> BaseException:
 
 
 def assets_dir() -> _FsPath:
-    """The folder holding the shipped scenarios, their URDF and their baselines as the package
-    carries them (``scenarios/``, ``urdf/``, ``baselines/``: the layout of the repository's
-    ``assets/``). They are compiled into the native module and written out here once per
+    """The folder holding the shipped scenarios, their robots and their baselines as the package
+    carries them (``scenarios/``, ``urdf/``, ``robots/``, ``baselines/``: the layout of the
+    repository's ``assets/``). They are compiled into the native module and written out here once per
     version and content (``$CDSIM_ASSETS``, else the user's cache folder); nothing is fetched."""
     digest = hashlib.sha256()
-    for name, text in _native.ASSETS:
-        digest.update(name.encode() + b"\0" + text.encode() + b"\0")
+    for name, data in _native.ASSETS:
+        digest.update(name.encode() + b"\0" + data + b"\0")
     root = os.environ.get("CDSIM_ASSETS") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "cdsim"
     )
@@ -237,9 +237,9 @@ def assets_dir() -> _FsPath:
         folder.parent.mkdir(parents=True, exist_ok=True)
         # Written beside and renamed into place: a second process sees all of it or none.
         tmp = _FsPath(tempfile.mkdtemp(dir=folder.parent, prefix=".assets-"))
-        for name, text in _native.ASSETS:
+        for name, data in _native.ASSETS:
             (tmp / name).parent.mkdir(parents=True, exist_ok=True)
-            (tmp / name).write_text(text, encoding="utf-8")
+            (tmp / name).write_bytes(data)
         try:
             os.rename(tmp, folder)
         except OSError:
@@ -250,7 +250,8 @@ def assets_dir() -> _FsPath:
 
 def scenarios() -> list[str]:
     """The names of the shipped scenarios (``hole_x``, ``hole_y``, ``hole_z``: the paper's three
-    experiments)."""
+    experiments on two LWR 4+; ``panda_hole_z``, ``xarm7_hole_z``, ``xarm7_panda_hole_z``: the
+    same task on published robots)."""
     return sorted(n[len("scenarios/") : -len(".toml")] for n, _ in _native.ASSETS if n.startswith("scenarios/"))
 
 

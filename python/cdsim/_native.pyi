@@ -10,7 +10,7 @@ OBS_LEN: int
 CMD_LAYOUT: list[Tuple[str, int, int]]
 CMD_LEN: int
 #: ``(path under assets/, text)`` of each shipped scenario, URDF and baseline.
-ASSETS: list[Tuple[str, str]]
+ASSETS: list[Tuple[str, bytes]]
 VERSION: str
 
 class Diagnostics:

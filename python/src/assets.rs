@@ -1,36 +1,190 @@
-//! The shipped scenarios, their URDF and their baselines, compiled into the module so that an
-//! installed package has them wherever it runs (the repository keeps one copy, under `assets/`).
-//! `cdsim.scenario_path` writes them out once, keeping their folders (a scenario names its URDF
-//! as `../urdf/…`).
+//! The shipped scenarios, their robots (URDFs and collision meshes) and their baselines,
+//! compiled into the module so that an installed package has them wherever it runs (the
+//! repository keeps one copy, under `assets/`). `cdsim.scenario_path` writes them out once,
+//! keeping their folders (a scenario names its URDF as `../urdf/…` or `../robots/…`).
 
-/// `(path under assets/, text)`.
-pub const ASSETS: [(&str, &str); 7] = [
+/// `(path under assets/, contents)`.
+pub const ASSETS: [(&str, &[u8]); 36] = [
     (
         "scenarios/hole_x.toml",
-        include_str!("../../assets/scenarios/hole_x.toml"),
+        include_bytes!("../../assets/scenarios/hole_x.toml"),
     ),
     (
         "scenarios/hole_y.toml",
-        include_str!("../../assets/scenarios/hole_y.toml"),
+        include_bytes!("../../assets/scenarios/hole_y.toml"),
     ),
     (
         "scenarios/hole_z.toml",
-        include_str!("../../assets/scenarios/hole_z.toml"),
+        include_bytes!("../../assets/scenarios/hole_z.toml"),
+    ),
+    (
+        "scenarios/panda_hole_z.toml",
+        include_bytes!("../../assets/scenarios/panda_hole_z.toml"),
+    ),
+    (
+        "scenarios/xarm7_hole_z.toml",
+        include_bytes!("../../assets/scenarios/xarm7_hole_z.toml"),
+    ),
+    (
+        "scenarios/xarm7_panda_hole_z.toml",
+        include_bytes!("../../assets/scenarios/xarm7_panda_hole_z.toml"),
     ),
     (
         "urdf/kuka_lwr4.urdf",
-        include_str!("../../assets/urdf/kuka_lwr4.urdf"),
+        include_bytes!("../../assets/urdf/kuka_lwr4.urdf"),
+    ),
+    (
+        "robots/example-robot-data/LICENSE",
+        include_bytes!("../../assets/robots/example-robot-data/LICENSE"),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/LICENSE",
+        include_bytes!("../../assets/robots/example-robot-data/robots/panda_description/LICENSE"),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/README.md",
+        include_bytes!("../../assets/robots/example-robot-data/robots/panda_description/README.md"),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/hand.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/hand.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/link0.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/link0.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/link1.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/link1.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/link2.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/link2.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/link3.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/link3.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/link4.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/link4.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/link5.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/link5.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/link6.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/link6.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/meshes/collision/link7.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/meshes/collision/link7.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/panda_description/urdf/panda.urdf",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/panda_description/urdf/panda.urdf"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/README.md",
+        include_bytes!("../../assets/robots/example-robot-data/robots/xarm_description/README.md"),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link1.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link1.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link2.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link2.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link3.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link3.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link4.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link4.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link5.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link5.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link6.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link6.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link7.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link7.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link_base.stl",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/meshes/xarm7/visual/link_base.stl"
+        ),
+    ),
+    (
+        "robots/example-robot-data/robots/xarm_description/urdf/xarm7.urdf",
+        include_bytes!(
+            "../../assets/robots/example-robot-data/robots/xarm_description/urdf/xarm7.urdf"
+        ),
     ),
     (
         "baselines/hole_x.json",
-        include_str!("../../assets/baselines/hole_x.json"),
+        include_bytes!("../../assets/baselines/hole_x.json"),
     ),
     (
         "baselines/hole_y.json",
-        include_str!("../../assets/baselines/hole_y.json"),
+        include_bytes!("../../assets/baselines/hole_y.json"),
     ),
     (
         "baselines/hole_z.json",
-        include_str!("../../assets/baselines/hole_z.json"),
+        include_bytes!("../../assets/baselines/hole_z.json"),
+    ),
+    (
+        "baselines/panda_hole_z.json",
+        include_bytes!("../../assets/baselines/panda_hole_z.json"),
+    ),
+    (
+        "baselines/xarm7_hole_z.json",
+        include_bytes!("../../assets/baselines/xarm7_hole_z.json"),
+    ),
+    (
+        "baselines/xarm7_panda_hole_z.json",
+        include_bytes!("../../assets/baselines/xarm7_panda_hole_z.json"),
     ),
 ];

@@ -283,7 +283,7 @@ def test_the_layout_comes_from_one_table():
 
 def test_the_shipped_scenarios_come_with_the_package(tmp_path, monkeypatch):
     monkeypatch.setenv("CDSIM_ASSETS", str(tmp_path / "cache"))
-    assert cdsim.scenarios() == ["hole_x", "hole_y", "hole_z"]
+    assert cdsim.scenarios() == ["hole_x", "hole_y", "hole_z", "panda_hole_z", "xarm7_hole_z", "xarm7_panda_hole_z"]
     p = cdsim.scenario_path("hole_z")
     assert open(p).read() == open(scenario("hole_z")).read()
     assert (tmp_path / "cache").exists() and p.startswith(str(tmp_path / "cache"))
@@ -291,6 +291,12 @@ def test_the_shipped_scenarios_come_with_the_package(tmp_path, monkeypatch):
         cdsim.scenario_path("hole_w")
     monkeypatch.chdir(tmp_path)
     assert cdsim.run(p, overrides=SHORT, plant="kinematic")["scenario"] == "hole_z"
+    # A published robot's cell comes with its URDF and collision meshes.
+    panda = cdsim.scenario_path("panda_hole_z")
+    meshes = os.path.join(os.path.dirname(panda), "..", "robots", "example-robot-data", "robots")
+    assert os.path.isfile(os.path.join(meshes, "panda_description", "meshes", "collision", "hand.stl"))
+    summary = cdsim.run(panda, overrides=SHORT)
+    assert summary["scenario"] == "panda_hole_z" and summary["collisions"] == []
 
 
 def test_a_missing_extra_names_the_extra(monkeypatch, tmp_path):

@@ -41,6 +41,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Solve both arms' start postures for the scenario's frames (IK, the largest joint-limit
+    /// margin free of collision) and print them as TOML, or write them into the file.
+    Place(PlaceArgs),
     /// Rewrite the contact-force baselines of scenarios from fresh physics runs.
     Bless {
         /// Scenario files.
@@ -397,6 +400,7 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             use_stored,
         } => plot(&dirs, front.as_ref(), use_stored),
         Command::Report { scenario, out } => report(&registry.load(&scenario)?, &out),
+        Command::Place(args) => place(&args, registry),
         Command::Inspect {
             scenario,
             q_a,
@@ -409,6 +413,59 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             print(&report, json)
         }
     }
+}
+
+/// `cdsim place`'s arguments.
+#[derive(clap::Args, Debug)]
+struct PlaceArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Distance of the peg tip from the hole mouth along the hole axis (m).
+    #[arg(long, default_value_t = 0.02)]
+    approach: f64,
+    /// IK starts per arm.
+    #[arg(long, default_value_t = 300)]
+    starts: usize,
+    /// Replace both arms' q_init in the scenario file (its comments kept).
+    #[arg(long)]
+    write: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `cdsim place`: the postures printed, and written into the file with `--write`.
+fn place(a: &PlaceArgs, registry: &Registry) -> Result<()> {
+    let (scenario, approach) = (a.scenario.as_path(), a.approach);
+    if !(approach.is_finite() && approach >= 0.0) {
+        anyhow::bail!("--approach must be finite and ≥ 0 m, got {approach}");
+    }
+    // Its q_init is what this command solves, so the start is not checked as a run's; the
+    // controller kind and its table are (another kind's constructor checks its table; the
+    // paper's controller plans from the start, which is not there yet).
+    let s = Scenario::load_to_place(scenario)?;
+    if s.spec().controller.kind == crate::run::PaperController::NAME {
+        registry.check(&s)?;
+    } else {
+        registry.build(&s, None)?;
+    }
+    let opts = crate::studies::place::PlaceOptions {
+        approach,
+        starts: a.starts.max(1),
+        ..Default::default()
+    };
+    let p = crate::studies::place::place(&s, &opts)?;
+    if a.write {
+        let text = std::fs::read_to_string(scenario)
+            .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", scenario.display()))?;
+        let new = crate::studies::place::write_into(&text, &p)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", scenario.display()))?;
+        // The written file must load as the scenario it claims to be.
+        registry.admit(&Scenario::from_toml(&new, scenario)?)?;
+        std::fs::write(scenario, new)
+            .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", scenario.display()))?;
+    }
+    print(&p, a.json)
 }
 
 /// `cdsim run`: the summary as text, then an error (with a signal's exit code) if the run

@@ -32,6 +32,15 @@ pub enum Error {
         path: PathBuf,
         cause: cdsim_controller::Error,
     },
+    /// A robot model (URDF and its meshes) that the cell cannot use: a missing or unreadable
+    /// mesh, a chain that is not 7 revolute joints, a joint value out of its limits, an
+    /// implausible model; the message names the link or joint.
+    #[error("{path}: {urdf}: {message}")]
+    Model {
+        path: PathBuf,
+        urdf: PathBuf,
+        message: String,
+    },
     /// The physics world cannot be built from the scenario (URDF for rapier, start in collision).
     #[error("{path}: {message}")]
     World { path: PathBuf, message: String },

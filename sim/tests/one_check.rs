@@ -36,6 +36,7 @@ fn every_command_refuses(dir: &Path, scenario: &str, sweep: &str, needles: &[&st
     let commands: Vec<Vec<&str>> = vec![
         vec!["run", scenario, "--no-record"],
         vec!["inspect", scenario],
+        vec!["place", scenario],
         vec!["report", scenario, "--out", &report],
         vec!["probe-stiffness", scenario],
         vec!["converge", scenario, "--substeps", "1"],

@@ -57,6 +57,10 @@ pub fn run_physics(
 /// Dotted paths of the leaves of a JSON value (objects only; arrays and values are leaves).
 pub fn leaves(v: &serde_json::Value, prefix: &str, out: &mut std::collections::BTreeSet<String>) {
     match v {
+        // An empty table (`packages = {}`) is a field of its own.
+        serde_json::Value::Object(m) if m.is_empty() && !prefix.is_empty() => {
+            out.insert(prefix.to_owned());
+        }
         serde_json::Value::Object(m) => {
             for (k, v) in m {
                 let p = if prefix.is_empty() {

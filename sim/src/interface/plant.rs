@@ -72,6 +72,19 @@ pub struct ContactReading {
     pub t_world_sensor: Isometry3<f64>,
     /// The contact points on the peg at the end of the tick.
     pub points: Vec<ContactPoint>,
+    /// What else touched at the end of the tick: the two bodies (an arm's link, the block, the
+    /// peg, a fixed link) and the normal force between them (N). Empty when only the peg
+    /// touches the block.
+    pub collisions: Vec<Collision>,
+}
+
+/// Two bodies of the cell in contact, other than the peg and the block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Collision {
+    /// The two bodies, named (`arm A's \`panda_link5\``, `the block`).
+    pub between: [String; 2],
+    /// Total normal force between them (N).
+    pub force_n: f64,
 }
 
 /// The F/T sensor's reading: the wrench `[f; τ]` (N, N·m) on the peg from what it touches,

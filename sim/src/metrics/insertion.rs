@@ -56,6 +56,19 @@ pub struct InsertionSummary {
     pub object_displacement_m: f64,
     /// Largest deviation of the simulated joint angles from the controller's reference (rad).
     pub max_joint_deflection_rad: f64,
+    /// Every pair of bodies other than the peg and the block that touched (an arm's link
+    /// against the other arm, the other's load or a fixed link), with its largest normal force
+    /// (N) and when it first touched (s). Empty when only the peg touched the block.
+    #[serde(default)]
+    pub collisions: Vec<CollisionSummary>,
+}
+
+/// One pair of bodies that touched during the run.
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize, PartialEq)]
+pub struct CollisionSummary {
+    pub between: [String; 2],
+    pub peak_force_n: f64,
+    pub first_s: f64,
 }
 
 impl InsertionSummary {
@@ -219,6 +232,16 @@ impl Observer for InsertionMetrics {
             .max((obj.translation.vector - self.object_start).norm());
         let deflection = (sample.q - out.command.q_cmd).amax();
         s.max_joint_deflection_rad = s.max_joint_deflection_rad.max(deflection);
+        for c in &contact.collisions {
+            match s.collisions.iter_mut().find(|k| k.between == c.between) {
+                Some(k) => k.peak_force_n = k.peak_force_n.max(c.force_n),
+                None => s.collisions.push(CollisionSummary {
+                    between: c.between.clone(),
+                    peak_force_n: c.force_n,
+                    first_s: tick.t,
+                }),
+            }
+        }
         let wrench = &contact.wrench;
         let gained = tick.tip.depth - self.last_depth.unwrap_or(tick.tip.depth);
         self.last_depth = Some(tick.tip.depth);

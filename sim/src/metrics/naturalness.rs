@@ -22,6 +22,7 @@ use crate::error::Error;
 use crate::interface::observer::{Observer, Tick, TickOutput};
 use crate::interface::plant::Sample;
 use crate::scenario::loaded::Scenario;
+use crate::scenario::robot::ArmModel;
 
 /// Standard gravity (m/s²), along −z of the world.
 pub const G: f64 = 9.81;
@@ -29,33 +30,45 @@ pub const G: f64 = 9.81;
 /// The links' masses and centres of mass along one arm's chain (both arms share the URDF).
 #[derive(Clone, Debug)]
 pub struct GravityModel {
-    /// (last joint before the link, T_joint_com, mass): links rigid with the base feel no torque
+    /// Per arm: (last joint before the link, T_joint_com, mass) of every link that moves (the
+    /// chain's and what is rigid with them: a hand); links rigid with the base feel no torque
     /// and are left out.
-    links: Vec<(usize, Isometry3<f64>, f64)>,
+    links: [Vec<(usize, Isometry3<f64>, f64)>; 2],
     /// Joint effort limits τ_max (N·m), arm A then arm B.
     pub torque_limits: CellVector,
 }
 
+/// (last joint before the link, T_joint_com, mass) of every massive link of `model` that moves:
+/// the chain's links and those rigid with them (a hand), placed from the chain link they hang on.
+fn moving_masses(model: &ArmModel) -> Vec<(usize, Isometry3<f64>, f64)> {
+    model
+        .hangs()
+        .into_iter()
+        .filter_map(|(name, i, rel)| {
+            let link = model.link(&name)?;
+            let hang = &model.chain.links[i];
+            let j = hang.after_joint?;
+            if link.inertial.mass.value <= 0.0 {
+                return None;
+            }
+            let o = &link.inertial.origin;
+            // Rotation of the inertial frame: irrelevant to its position.
+            let com = Isometry3::new(Vector3::from(o.xyz.0), Vector3::zeros());
+            Some((j, hang.offset * rel * com, link.inertial.mass.value))
+        })
+        .collect()
+}
+
 impl GravityModel {
-    /// From the scenario's URDF.
+    /// From the scenario's arm models.
     pub fn of(scenario: &Scenario) -> Self {
-        let chain = &scenario.chain;
-        let links = chain
-            .links
-            .iter()
-            .filter_map(|l| {
-                let j = l.after_joint?;
-                let urdf = scenario.robot.links.iter().find(|u| u.name == l.name)?;
-                let o = &urdf.inertial.origin;
-                let com = Isometry3::new(
-                    Vector3::from(o.xyz.0),
-                    Vector3::zeros(), // rotation of the inertial frame: irrelevant to its position
-                );
-                Some((j, l.offset * com, urdf.inertial.mass.value))
-            })
-            .collect();
-        let efforts = chain.effort_limits();
-        let torque_limits = CellVector::from_fn(|i, _| efforts[i % ARM_DOF]);
+        let links = std::array::from_fn(|arm| moving_masses(&scenario.arms[arm]));
+        let (ea, eb) = (
+            scenario.chain(0).effort_limits(),
+            scenario.chain(1).effort_limits(),
+        );
+        let torque_limits =
+            CellVector::from_fn(|i, _| if i < ARM_DOF { ea[i] } else { eb[i - ARM_DOF] });
         Self {
             links,
             torque_limits,
@@ -73,7 +86,7 @@ impl GravityModel {
         ] {
             let state = chain.forward(&q);
             let g_base = base.rotation.inverse() * Vector3::new(0.0, 0.0, -G);
-            for (j, t_joint_com, m) in &self.links {
+            for (j, t_joint_com, m) in &self.links[arm] {
                 let p = (state.t_base_joint[*j] * t_joint_com).translation.vector;
                 let jac = link_point_jacobian(&state, *j, &p);
                 let t = jac.fixed_rows::<3>(0).transpose() * (g_base * *m);
@@ -89,12 +102,12 @@ impl GravityModel {
     pub fn potential(&self, cell: &DualArmCell, q: &CellVector) -> f64 {
         let (qa, qb) = dual_arm::split(q);
         let mut u = 0.0;
-        for (chain, q, base) in [
-            (&cell.arm_a, qa, &cell.t_world_base_a),
-            (&cell.arm_b, qb, &cell.t_world_base_b),
+        for (arm, chain, q, base) in [
+            (0, &cell.arm_a, qa, &cell.t_world_base_a),
+            (1, &cell.arm_b, qb, &cell.t_world_base_b),
         ] {
             let state = chain.forward(&q);
-            for (j, t_joint_com, m) in &self.links {
+            for (j, t_joint_com, m) in &self.links[arm] {
                 let z = (base * state.t_base_joint[*j] * t_joint_com).translation.z;
                 u += m * G * z;
             }
@@ -200,9 +213,14 @@ pub struct Naturalness {
 impl Naturalness {
     /// Starting at the measured `q0`.
     pub fn new(scenario: &Scenario, q0: CellVector) -> Self {
-        let (lo, hi) = scenario.chain.position_limits();
-        let lower = CellVector::from_fn(|i, _| lo[i % ARM_DOF]);
-        let upper = CellVector::from_fn(|i, _| hi[i % ARM_DOF]);
+        let ((la, ha), (lb, hb)) = (
+            scenario.chain(0).position_limits(),
+            scenario.chain(1).position_limits(),
+        );
+        let pick = |a: [f64; ARM_DOF], b: [f64; ARM_DOF]| {
+            CellVector::from_fn(|i, _| if i < ARM_DOF { a[i] } else { b[i - ARM_DOF] })
+        };
+        let (lower, upper) = (pick(la, lb), pick(ha, hb));
         let mut n = Self {
             cell: scenario.cell(),
             gravity: GravityModel::of(scenario),

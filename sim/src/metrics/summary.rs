@@ -326,6 +326,16 @@ impl InsertionSummary {
             "peak F/T",
             format!("{:.2} N, {:.3} N·m", p.peak_ft_force_n, p.peak_ft_torque_nm),
         )?;
+        for c in &p.collisions {
+            row(
+                f,
+                "collision",
+                format!(
+                    "{} and {}: peak {:.2} N, first at {:.3} s",
+                    c.between[0], c.between[1], c.peak_force_n, c.first_s
+                ),
+            )?;
+        }
         row(
             f,
             "object displacement (sim)",
@@ -367,6 +377,8 @@ pub struct RunInfo {
     /// Largest force the arms' springs can plausibly press the peg with (N): beyond it a contact
     /// force is physically implausible (see [`InsertionSummary::implausible`]).
     pub force_bound_n: f64,
+    /// What the robot models' checks found (the summary's first warnings).
+    pub model_warnings: Vec<String>,
     /// Wall-clock time of the run (s).
     pub wall_time_s: f64,
 }
@@ -412,9 +424,10 @@ impl Summary {
             max_joint_excursion_rad: m.commanded.max().into_iter().fold(0.0, f64::max),
             joint_limit_active_fraction: m.limit_active_fraction(),
             steps: m.steps,
-            warnings: m
-                .warnings
+            warnings: info
+                .model_warnings
                 .iter()
+                .chain(&m.warnings)
                 .cloned()
                 .chain(m.final_warnings())
                 .chain(

@@ -1,4 +1,7 @@
-//! One arm of the cell as a rapier multibody, from the URDF through rapier3d-urdf.
+//! One arm of the cell as a rapier multibody, from its model ([`ArmModel`]) through
+//! rapier3d-urdf: the base → flange subtree with every joint off the chain frozen, primitive
+//! colliders from rapier3d-urdf, mesh colliders as the model's convex pieces. The links outside
+//! the arms are fixed bodies ([`load_fixture`]).
 
 use std::path::Path;
 
@@ -9,6 +12,8 @@ use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
 use super::units::Units;
 use crate::error::{Error, Result};
+use crate::scenario::meshes::{CollisionMesh, piece_shape};
+use crate::scenario::robot::ArmModel;
 
 /// Rapier handles of one arm.
 #[derive(Clone, Debug)]
@@ -33,10 +38,13 @@ fn urdf_error(path: &Path, message: String) -> Error {
 }
 
 /// `robot` with its inertias in the world's units (rapier3d-urdf's `scale` scales lengths
-/// only).
+/// only) and without its meshes (the model's convex pieces replace them).
 fn in_units(robot: &urdf_rs::Robot, units: &Units) -> urdf_rs::Robot {
     let mut robot = robot.clone();
     for link in &mut robot.links {
+        link.visual.clear();
+        link.collision
+            .retain(|c| !matches!(c.geometry, urdf_rs::Geometry::Mesh { .. }));
         let i = &mut link.inertial.inertia;
         for v in [
             &mut i.ixx, &mut i.ixy, &mut i.ixz, &mut i.iyy, &mut i.iyz, &mut i.izz,
@@ -47,17 +55,91 @@ fn in_units(robot: &urdf_rs::Robot, units: &Units) -> urdf_rs::Robot {
     robot
 }
 
-/// Inserts one arm of `robot` into `world`: base fixed at `t_world_base`, joints at `q0`, no
+/// The mesh colliders of `link` (the model's convex pieces, massless: the URDF's inertial is
+/// the link's mass) on `body`.
+fn attach_meshes(
+    world: &mut PhysicsWorld,
+    units: &Units,
+    model: &ArmModel,
+    link: &urdf_rs::Link,
+    body: RigidBodyHandle,
+) {
+    for (i, c) in link.collision.iter().enumerate() {
+        let Some(mesh) = model.meshes.get(&(link.name.clone(), i)) else {
+            continue;
+        };
+        let origin = crate::scenario::robot::origin(&c.origin);
+        for collider in mesh_colliders(mesh, units, &origin) {
+            world
+                .colliders
+                .insert_with_parent(collider, body, &mut world.bodies);
+        }
+    }
+}
+
+/// The colliders of one mesh at `origin` in its link's frame.
+fn mesh_colliders(mesh: &CollisionMesh, units: &Units, origin: &Isometry3<f64>) -> Vec<Collider> {
+    mesh.pieces
+        .iter()
+        .filter_map(|p| piece_shape(p, units.per_metre))
+        .map(|shape| {
+            ColliderBuilder::new(shape)
+                .density(0.0)
+                .position(units.pose(origin))
+                .build()
+        })
+        .collect()
+}
+
+/// Inserts the URDF link `link` of `model` as a fixed body at `t_world_link`, with its
+/// colliders; `None` when it has no collision shape (a frame, an empty `world` link).
+pub fn load_fixture(
+    world: &mut PhysicsWorld,
+    units: &Units,
+    model: &ArmModel,
+    link: &str,
+    t_world_link: &Isometry3<f64>,
+) -> Option<RigidBodyHandle> {
+    let l = model.link(link)?;
+    if l.collision.is_empty() {
+        return None;
+    }
+    let alone = urdf_rs::Robot {
+        name: link.to_owned(),
+        links: vec![l.clone()],
+        joints: Vec::new(),
+        materials: Vec::new(),
+    };
+    let options = UrdfLoaderOptions {
+        make_roots_fixed: true,
+        shift: units.pose(t_world_link),
+        scale: units.length(1.0),
+        squeeze_empty_fixed_links: false,
+        ..Default::default()
+    };
+    let loaded = UrdfRobot::from_robot(&in_units(&alone, units), options, Path::new("."));
+    let handles = loaded.insert_using_impulse_joints(
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.impulse_joints,
+    );
+    let body = handles.links.first()?.body;
+    attach_meshes(world, units, model, l, body);
+    Some(body)
+}
+
+/// Inserts one arm of `model` into `world`: base fixed at `t_world_base`, joints at `q0`, no
 /// gravity (exact compensation), rapier's default joint damping replaced by the impedance's.
 pub fn load_arm(
     world: &mut PhysicsWorld,
     units: &Units,
-    robot: &urdf_rs::Robot,
-    urdf_path: &Path,
+    model: &ArmModel,
     t_world_base: &Isometry3<f64>,
-    cell_chain: &cdsim_controller::SerialChain,
     q0: &[f64],
 ) -> Result<ArmHandles> {
+    let urdf_path = model.urdf_path.as_path();
+    let cell_chain = &model.chain;
+    let robot = &model.frozen_subtree();
     let options = UrdfLoaderOptions {
         make_roots_fixed: true,
         shift: units.pose(t_world_base),
@@ -84,6 +166,9 @@ pub fn load_arm(
         .zip(&handles.links)
         .map(|(l, h)| (l.name.clone(), h.body))
         .collect();
+    for (link, (_, body)) in robot.links.iter().zip(&bodies) {
+        attach_meshes(world, units, model, link, *body);
+    }
     let body_of = |link: &str| {
         bodies
             .iter()

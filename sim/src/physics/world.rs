@@ -7,14 +7,14 @@ use cdsim_controller::{ARM_DOF, CELL_DOF, CellVector, DualArmCell};
 use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::prelude::*;
 
-use super::arm::{ArmHandles, load_arm};
+use super::arm::{ArmHandles, load_arm, load_fixture};
 use super::contacts::LoadPathContacts;
 use super::groups::Role;
 use super::sensor;
 use super::shapes::{hole_colliders, peg_collider};
 use super::units::{Units, mat3, rotation_matrix};
 use crate::error::{Divergence, Error, Result};
-use crate::interface::plant::ContactReading;
+use crate::interface::plant::{Collision, ContactReading};
 use crate::scenario::PhysicsSpec;
 use crate::scenario::loaded::Scenario;
 use cdsim_controller::interface::JointCommand;
@@ -23,6 +23,8 @@ use cdsim_controller::interface::JointCommand;
 pub struct CellWorld {
     pub world: PhysicsWorld,
     pub arms: [ArmHandles; 2],
+    /// The fixed links of the arms' URDFs that have colliders, with their link names.
+    pub fixtures: Vec<(String, RigidBodyHandle)>,
     pub peg: ColliderHandle,
     pub block: Vec<ColliderHandle>,
     pub spec: PhysicsSpec,
@@ -59,13 +61,59 @@ pub fn empty_world(spec: &PhysicsSpec, units: &Units) -> PhysicsWorld {
     world
 }
 
+/// The fixed links of the scenario's URDFs as bodies, and every arm and fixture collider's
+/// collision groups ([`Role`]); the fixtures with their link names.
+fn load_fixtures_and_groups(
+    world: &mut PhysicsWorld,
+    units: &Units,
+    scenario: &Scenario,
+    arms: [&ArmHandles; 2],
+) -> Vec<(String, RigidBodyHandle)> {
+    let fixtures: Vec<(String, RigidBodyHandle)> = scenario
+        .fixtures
+        .iter()
+        .filter_map(|f| {
+            load_fixture(
+                world,
+                units,
+                &scenario.arms[f.model],
+                &f.link,
+                &f.t_world_link,
+            )
+            .map(|h| (f.link.clone(), h))
+        })
+        .collect();
+    for ((arm, role), model) in arms
+        .into_iter()
+        .zip([Role::ArmA, Role::ArmB])
+        .zip(&scenario.arms)
+    {
+        let proximal = model.proximal_links();
+        for (name, body) in &arm.bodies {
+            let role = if proximal.contains(name) {
+                role.proximal()
+            } else {
+                role
+            };
+            for c in world.bodies[*body].colliders().to_vec() {
+                world.colliders[c].set_collision_groups(role.groups());
+            }
+        }
+    }
+    for (_, body) in &fixtures {
+        for c in world.bodies[*body].colliders().to_vec() {
+            world.colliders[c].set_collision_groups(Role::Fixture.groups());
+        }
+    }
+    fixtures
+}
+
 impl CellWorld {
     /// Builds the world of `scenario`: both arms of `cell` at `q0`, the block on arm A's flange,
     /// the peg on arm B's.
     pub fn new(scenario: &Scenario, cell: &DualArmCell, q0: &CellVector) -> Result<Self> {
         let s = &scenario.spec();
         let (spec, peg, hole) = (&s.physics, &s.peg, &s.hole);
-        let urdf_path = scenario.urdf_path();
         let units = Units {
             per_metre: spec.length_unit,
         };
@@ -74,33 +122,21 @@ impl CellWorld {
 
         let qa: Vec<f64> = q0.iter().take(ARM_DOF).copied().collect();
         let qb: Vec<f64> = q0.iter().skip(ARM_DOF).copied().collect();
-        let robot = &scenario.robot;
         let arm_a = load_arm(
             &mut world,
             &units,
-            robot,
-            &urdf_path,
+            &scenario.arms[0],
             &cell.t_world_base_a,
-            &cell.arm_a,
             &qa,
         )?;
         let arm_b = load_arm(
             &mut world,
             &units,
-            robot,
-            &urdf_path,
+            &scenario.arms[1],
             &cell.t_world_base_b,
-            &cell.arm_b,
             &qb,
         )?;
-
-        for (arm, role) in [(&arm_a, Role::ArmA), (&arm_b, Role::ArmB)] {
-            for (_, body) in &arm.bodies {
-                for c in world.bodies[*body].colliders().to_vec() {
-                    world.colliders[c].set_collision_groups(role.groups());
-                }
-            }
-        }
+        let fixtures = load_fixtures_and_groups(&mut world, &units, scenario, [&arm_a, &arm_b]);
         let block = hole_colliders(
             &units,
             &(cell.t_flange_obj * scenario.hole().t_obj_hole),
@@ -138,6 +174,7 @@ impl CellWorld {
         let mut out = Self {
             world,
             arms: [arm_a, arm_b],
+            fixtures,
             peg: peg_handle,
             block,
             spec: spec.clone(),
@@ -168,7 +205,42 @@ impl CellWorld {
                 return format!("arm {}'s `{n}`", ["A", "B"][arm]);
             }
         }
+        if let Some((n, _)) = self.fixtures.iter().find(|(_, h)| Some(*h) == body) {
+            return format!("the fixed link `{n}`");
+        }
         "an unknown body".into()
+    }
+
+    /// The contacts of the last step other than the peg's with the block: arm against arm,
+    /// an arm against the other's load (the peg against arm A's hand too: the F/T sensor reads
+    /// it, this names it), anything against a fixed link.
+    fn collisions(&self, h: f64, out: &mut Vec<Collision>) {
+        out.clear();
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let (a, b) = (pair.collider1, pair.collider2);
+            let peg_in_hole = (a == self.peg && self.block.contains(&b))
+                || (b == self.peg && self.block.contains(&a));
+            if peg_in_hole {
+                continue;
+            }
+            let mut lambda = 0.0;
+            for m in pair.solver_manifolds() {
+                for sc in &m.data.solver_contacts {
+                    if let Some(p) = m.points.get(sc.contact_indices()[0] as usize) {
+                        lambda += p.data.impulse.max(0.0) as f64;
+                    }
+                }
+            }
+            if lambda > 0.0 {
+                out.push(Collision {
+                    between: [
+                        self.collider_name(pair.collider1),
+                        self.collider_name(pair.collider2),
+                    ],
+                    force_n: self.units.force_si(&Vector3::new(lambda / h, 0.0, 0.0)).x,
+                });
+            }
+        }
     }
 
     /// Fails when any two bodies of different arms (peg and block included) overlap by more than
@@ -418,6 +490,7 @@ impl CellWorld {
             reading.wrench.force_world += w.force_world / n as f64;
         }
         reading.t_world_sensor = self.sensor_pose();
+        self.collisions(h, &mut reading.collisions);
         let q = self.joint_angles();
         let v = self.joint_velocities();
         if let Some(i) = (0..CELL_DOF).find(|&i| !q[i].is_finite() || !v[i].is_finite()) {

@@ -5,12 +5,13 @@
 use std::path::Path;
 
 use cdsim_controller::stiffness::ellipse::Plane;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 use rerun::RecordingStream;
 
 use super::to_rerun::{BLOCK, BLUE, DARK, GREY, ORANGE, PEG, RED, quat, transform, v3};
 use crate::error::{Error, Result};
 use crate::scenario::loaded::Scenario;
+use crate::scenario::robot::{self, ArmModel};
 use crate::scenario::scene;
 
 /// Entity names of the two arms.
@@ -33,20 +34,26 @@ pub fn log_static(rec: &RecordingStream, file: &Path, scenario: &Scenario) -> Re
         .with_media_type(rerun::MediaType::markdown()),
     )
     .map_err(err)?;
-    for arm in ARM {
-        for link in &scenario.robot.links {
-            for (i, c) in link.collision.iter().enumerate() {
-                let origin = Isometry3::from_parts(
-                    Translation3::from(Vector3::from(c.origin.xyz.0)),
-                    UnitQuaternion::from_euler_angles(
-                        c.origin.rpy.0[0],
-                        c.origin.rpy.0[1],
-                        c.origin.rpy.0[2],
-                    ),
-                );
-                let p = format!("world/{arm}/{}/geom_{i}", link.name);
-                log_geometry(rec, &p, &origin, &c.geometry).map_err(err)?;
-            }
+    for (arm, model) in ARM.iter().zip(&scenario.arms) {
+        for (name, i, rel) in model.hangs() {
+            let Some(link) = model.link(&name) else {
+                continue;
+            };
+            // Logged under the chain link it moves with (the entity whose pose is recorded).
+            let chain_link = &model.chain.links[i].name;
+            let base = if *chain_link == name {
+                format!("world/{arm}/{name}")
+            } else {
+                format!("world/{arm}/{chain_link}/{name}")
+            };
+            log_link(rec, &base, &rel, model, link).map_err(err)?;
+        }
+    }
+    for f in &scenario.fixtures {
+        let model = &scenario.arms[f.model];
+        if let Some(link) = model.link(&f.link) {
+            let base = format!("world/fixtures/{}", f.link);
+            log_link(rec, &base, &f.t_world_link, model, link).map_err(err)?;
         }
     }
     let axes =
@@ -139,6 +146,36 @@ fn log_parts(rec: &RecordingStream, scenario: &Scenario) -> rerun::RecordingStre
             .with_colors([PEG]),
         ),
     }
+}
+
+/// The collision shapes of `link`, at `t` in the frame of the entity `base`: primitives as the
+/// URDF gives them, meshes as the physics' convex pieces.
+fn log_link(
+    rec: &RecordingStream,
+    base: &str,
+    t: &Isometry3<f64>,
+    model: &ArmModel,
+    link: &urdf_rs::Link,
+) -> rerun::RecordingStreamResult<()> {
+    for (i, c) in link.collision.iter().enumerate() {
+        let origin = t * robot::origin(&c.origin);
+        let p = format!("{base}/geom_{i}");
+        match model.meshes.get(&(link.name.clone(), i)) {
+            Some(mesh) => {
+                rec.log_static(p.as_str(), &transform(&origin))?;
+                for (k, piece) in mesh.pieces.iter().enumerate() {
+                    rec.log_static(
+                        format!("{p}/piece_{k}"),
+                        &rerun::Mesh3D::new(piece.points.iter().copied())
+                            .with_triangle_indices(piece.triangles.iter().copied())
+                            .with_albedo_factor(GREY),
+                    )?;
+                }
+            }
+            None => log_geometry(rec, &p, &origin, &c.geometry)?,
+        }
+    }
+    Ok(())
 }
 
 /// One URDF collision primitive at `origin` in its link's frame.

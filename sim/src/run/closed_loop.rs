@@ -359,6 +359,7 @@ impl Run {
             rate_hz: self.scenario.spec().controller.cds.rate_hz,
             k_des: self.k_desired,
             force_bound_n: self.force_bound_n,
+            model_warnings: self.scenario.model_warnings(),
             wall_time_s: wall,
         };
         let mut summary = Summary::build(

@@ -184,7 +184,8 @@ impl<'a> RunJob<'a> {
             (Ok(a), Ok(b)) => a == b,
             _ => std::path::absolute(a).ok() == std::path::absolute(b).ok(),
         };
-        let inputs = [scenario.path.clone(), scenario.urdf_path()];
+        let mut inputs = vec![scenario.path.clone()];
+        inputs.extend(scenario.urdf_paths());
         let outputs: Vec<(&str, &PathBuf)> =
             [("--summary", &self.summary), ("--out", &self.recording)]
                 .into_iter()
@@ -410,6 +411,12 @@ impl<'a> Running<'a> {
         closed.transpose()?;
         Ok(summary)
     }
+}
+
+/// Whether the physics takes `q0` as the start of `scenario`: the error names the two bodies
+/// that overlap (`cdsim place` tries its candidates with it).
+pub fn check_start(scenario: &Scenario, q0: &cdsim_controller::CellVector) -> Result<()> {
+    PhysicsPlant::new(scenario, &scenario.cell(), q0).map(drop)
 }
 
 /// The plant of `kind` at the run's start configuration.

@@ -98,6 +98,13 @@ impl ArmSpec {
     fn check(&self, name: &str) -> Result<()> {
         self.base.check(&format!("{name}.base"))?;
         let q = format!("{name}.q_init");
+        if self.q_init.is_empty() {
+            return Err(invalid(
+                &q,
+                "is not given: `cdsim place SCENARIO --write` solves both arms' start postures"
+                    .to_owned(),
+            ));
+        }
         validate::length(&q, &self.q_init, ARM_DOF)?;
         validate::finite(&q, &self.q_init)?;
         let k = format!("{name}.joint_stiffness");

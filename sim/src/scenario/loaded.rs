@@ -10,9 +10,11 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use crate::error::{Error, Result};
 use serde::Deserialize;
 
+use crate::scenario::robot::{ArmModel, ModelKey};
 use crate::scenario::scene::Hole;
 use crate::scenario::tables::ScenarioSpec;
 use crate::scenario::trajectory::InsertionTrajectory;
+use std::sync::Arc;
 
 /// A loaded and checked scenario.
 #[derive(Clone, Debug)]
@@ -24,10 +26,10 @@ pub struct Scenario {
     spec: ScenarioSpec,
     /// The file's table as parsed, which [`Scenario::with`] edits.
     table: toml::Table,
-    /// The URDF of one arm (both arms use it), as parsed once at load.
-    pub robot: urdf_rs::Robot,
-    /// The controller's chain `cell.base_link` → `cell.flange_link` of that URDF.
-    pub chain: SerialChain,
+    /// Arm A's and arm B's robot models (one shared load when both are the same).
+    pub arms: [Arc<ArmModel>; 2],
+    /// The links of the arms' URDFs outside both arms' multibodies, as fixed bodies.
+    pub fixtures: Vec<Fixture>,
     /// K_des from `[stiffness]`, checked symmetric positive definite at load.
     k_des: Matrix6,
 }
@@ -44,6 +46,50 @@ impl Scenario {
         Self::from_toml(&text, path)
     }
 
+    /// Reads a scenario to place its arms (`cdsim place`): a `q_init` that is missing or
+    /// outside the URDF's limits is replaced by the posture nearest zero within the limits.
+    pub fn load_to_place(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref().to_owned();
+        let text = std::fs::read_to_string(&path).map_err(|cause| Error::Io {
+            path: path.clone(),
+            what: "cannot read scenario",
+            cause,
+        })?;
+        let parse = |e: toml::de::Error| Error::Parse {
+            path: path.clone(),
+            message: e.to_string().trim_end().to_owned(),
+        };
+        let mut spec: ScenarioSpec = toml::from_str(&text).map_err(parse)?;
+        let models = load_models(&spec, &path, None)?;
+        for (arm, model) in [&mut spec.arm_a, &mut spec.arm_b].into_iter().zip(&models) {
+            let (lo, hi) = model.chain.position_limits();
+            let inside = arm.q_init.len() == lo.len()
+                && arm
+                    .q_init
+                    .iter()
+                    .zip(lo.iter().zip(&hi))
+                    .all(|(q, (l, h))| q >= l && q <= h);
+            if !inside {
+                arm.q_init = lo
+                    .iter()
+                    .zip(&hi)
+                    .map(|(l, h)| 0.0_f64.clamp(*l, *h))
+                    .collect();
+            }
+        }
+        let table = toml::Table::try_from(&spec)
+            .map_err(|e| Error::serialise(&path, "the scenario to place", e))?;
+        let prior = Self {
+            path: path.clone(),
+            spec: spec.clone(),
+            table: table.clone(),
+            arms: models.clone(),
+            fixtures: Vec::new(),
+            k_des: Matrix6::identity(),
+        };
+        Self::checked(spec, table, path, Some(&prior))
+    }
+
     /// Parses and checks scenario text; `path` names it in errors and anchors relative paths.
     pub fn from_toml(text: &str, path: impl Into<PathBuf>) -> Result<Self> {
         let path = path.into();
@@ -54,7 +100,7 @@ impl Scenario {
         // Parsed from the text (errors with line numbers), and kept as a table for `with`.
         let spec: ScenarioSpec = toml::from_str(text).map_err(parse)?;
         let table: toml::Table = toml::from_str(text).map_err(parse)?;
-        Self::checked(spec, table, path)
+        Self::checked(spec, table, path, None)
     }
 
     /// The same scenario with `edits` applied — each a dotted path of the scenario file
@@ -84,7 +130,7 @@ impl Scenario {
                 ),
             }
         })?;
-        Self::checked(spec, table, self.path.clone())
+        Self::checked(spec, table, self.path.clone(), Some(self))
     }
 
     /// The same scenario with a typed edit of its tables, loaded and checked as a file would
@@ -96,7 +142,7 @@ impl Scenario {
         edit(&mut spec);
         let table = toml::Table::try_from(&spec)
             .map_err(|e| Error::serialise(&self.path, "the edited scenario", e))?;
-        Self::checked(spec, table, self.path.clone())
+        Self::checked(spec, table, self.path.clone(), Some(self))
     }
 
     /// The scenario's tables, checked.
@@ -109,37 +155,24 @@ impl Scenario {
         &self.table
     }
 
-    fn checked(spec: ScenarioSpec, table: toml::Table, path: PathBuf) -> Result<Self> {
+    fn checked(
+        spec: ScenarioSpec,
+        table: toml::Table,
+        path: PathBuf,
+        previous: Option<&Scenario>,
+    ) -> Result<Self> {
         spec.check().map_err(|cause| Error::Field {
             path: path.clone(),
             cause,
         })?;
-        let urdf = resolve(&path, &spec.cell.urdf);
-        let urdf_error = |cause| Error::Urdf {
-            path: path.clone(),
-            cause,
-        };
-        let robot = std::fs::read_to_string(&urdf)
-            .map_err(|e| e.to_string())
-            .and_then(|t| urdf_rs::read_from_string(&t).map_err(|e| e.to_string()))
-            .map_err(|message| {
-                urdf_error(cdsim_controller::Error::Urdf {
-                    path: urdf.clone(),
-                    message,
-                })
-            })?;
-        check_urdf_bodies(&robot).map_err(|message| {
-            urdf_error(cdsim_controller::Error::Urdf {
-                path: urdf.clone(),
-                message,
-            })
-        })?;
-        let chain =
-            SerialChain::from_robot(&robot, &urdf, &spec.cell.base_link, &spec.cell.flange_link)
-                .map_err(urdf_error)?;
+        let arms = load_models(&spec, &path, previous)?;
+        let fixtures = fixtures(&spec, &path, &arms)?;
         // The start posture against the URDF's joint limits (the one check that needs the URDF).
-        let (lower, upper) = chain.position_limits();
-        for (name, arm) in [("arm_a", &spec.arm_a), ("arm_b", &spec.arm_b)] {
+        for ((name, arm), model) in [("arm_a", &spec.arm_a), ("arm_b", &spec.arm_b)]
+            .into_iter()
+            .zip(&arms)
+        {
+            let (lower, upper) = model.chain.position_limits();
             for (i, q) in arm.q_init.iter().enumerate() {
                 if *q < lower[i] || *q > upper[i] {
                     return Err(Error::Field {
@@ -165,23 +198,71 @@ impl Scenario {
             path,
             spec,
             table,
-            robot,
-            chain,
+            arms,
+            fixtures,
             k_des,
         })
     }
 
-    /// The URDF path, resolved against the scenario file's folder.
-    pub fn urdf_path(&self) -> PathBuf {
-        resolve(&self.path, &self.spec.cell.urdf)
+    /// Arm `arm`'s (0: A, 1: B) controller chain.
+    pub fn chain(&self, arm: usize) -> &SerialChain {
+        &self.arms[arm].chain
+    }
+
+    /// The URDF files the scenario reads, arm A's first, each once.
+    pub fn urdf_paths(&self) -> Vec<PathBuf> {
+        let mut out: Vec<PathBuf> = Vec::new();
+        for a in &self.arms {
+            if !out.contains(&a.urdf_path) {
+                out.push(a.urdf_path.clone());
+            }
+        }
+        out
+    }
+
+    /// Rewrites the paths of `t` (this scenario's table: `cell.urdf`, `cell.packages`,
+    /// `arm_*.urdf`) as absolute paths, for a copy of the scenario written elsewhere.
+    pub fn make_paths_absolute(&self, t: &mut toml::Table) {
+        let abs = |v: &mut toml::Value| {
+            if let Some(p) = v.as_str() {
+                let r = crate::scenario::robot::resolve(&self.path, Path::new(p));
+                let r = std::path::absolute(&r).unwrap_or(r);
+                *v = toml::Value::String(r.display().to_string());
+            }
+        };
+        for name in ["cell", "arm_a", "arm_b"] {
+            let Some(table) = t.get_mut(name).and_then(|c| c.as_table_mut()) else {
+                continue;
+            };
+            if let Some(v) = table.get_mut("urdf") {
+                abs(v);
+            }
+            if let Some(p) = table.get_mut("packages").and_then(|p| p.as_table_mut()) {
+                p.iter_mut().for_each(|(_, v)| abs(v));
+            }
+        }
+    }
+
+    /// What the model checks found, both arms (shared models once).
+    pub fn model_warnings(&self) -> Vec<String> {
+        let shared = Arc::ptr_eq(&self.arms[0], &self.arms[1]);
+        let mut out = Vec::new();
+        for (i, who) in [(0, "arm A"), (1, "arm B")] {
+            if shared && i == 1 {
+                break;
+            }
+            let who = if shared { "arms A and B" } else { who };
+            out.extend(self.arms[i].warnings.iter().map(|w| format!("{who}: {w}")));
+        }
+        out
     }
 
     /// The kinematic cell: the chain twice, the bases, Σ_obj and Σ_T.
     pub fn cell(&self) -> DualArmCell {
         let s = &self.spec;
         DualArmCell {
-            arm_a: self.chain.clone(),
-            arm_b: self.chain.clone(),
+            arm_a: self.arms[0].chain.clone(),
+            arm_b: self.arms[1].chain.clone(),
             t_world_base_a: s.arm_a.base.isometry(),
             t_world_base_b: s.arm_b.base.isometry(),
             t_flange_obj: s.object.flange_to_object.isometry(),
@@ -267,70 +348,118 @@ impl Scenario {
     }
 }
 
-/// What the physics needs of every link that the kinematics does not check: a finite,
-/// non-negative mass and inertia, and collision shapes of finite, positive size at finite origins
-/// (parry asserts on a negative radius, rapier turns a NaN mass into NaN motion).
-fn check_urdf_bodies(robot: &urdf_rs::Robot) -> Result<(), String> {
-    let mut names = std::collections::BTreeSet::new();
-    for link in &robot.links {
-        let name = &link.name;
-        if !names.insert(name.as_str()) {
-            return Err(format!("link `{name}` is defined twice"));
-        }
-        let i = &link.inertial;
-        let inertia = [
-            i.inertia.ixx,
-            i.inertia.ixy,
-            i.inertia.ixz,
-            i.inertia.iyy,
-            i.inertia.iyz,
-            i.inertia.izz,
+/// Both arms' models: taken from `previous` where their key is unchanged (a sweep's cases
+/// reload no URDF), shared when the two arms' keys are equal.
+fn load_models(
+    spec: &ScenarioSpec,
+    path: &Path,
+    previous: Option<&Scenario>,
+) -> Result<[Arc<ArmModel>; 2]> {
+    let keys = [
+        ModelKey::of(path, &spec.cell, &spec.arm_a),
+        ModelKey::of(path, &spec.cell, &spec.arm_b),
+    ];
+    let reuse = |i: usize| {
+        let p = previous?;
+        let old = [
+            ModelKey::of(&p.path, &p.spec.cell, &p.spec.arm_a),
+            ModelKey::of(&p.path, &p.spec.cell, &p.spec.arm_b),
         ];
-        if !(i.mass.value.is_finite() && i.mass.value >= 0.0) {
-            return Err(format!(
-                "link `{name}`: mass {} must be finite and ≥ 0",
-                i.mass.value
-            ));
+        old.iter()
+            .position(|k| *k == keys[i])
+            .map(|j| p.arms[j].clone())
+    };
+    let a = match reuse(0) {
+        Some(m) => m,
+        None => Arc::new(ArmModel::load(path, "arm_a", &keys[0])?),
+    };
+    let b = if keys[1] == keys[0] {
+        a.clone()
+    } else {
+        match reuse(1) {
+            Some(m) => m,
+            None => Arc::new(ArmModel::load(path, "arm_b", &keys[1])?),
         }
-        if inertia.iter().any(|v| !v.is_finite())
-            || [i.inertia.ixx, i.inertia.iyy, i.inertia.izz]
-                .iter()
-                .any(|v| *v < 0.0)
-        {
-            return Err(format!(
-                "link `{name}`: inertia {inertia:?} must be finite with diagonal ≥ 0"
-            ));
-        }
-        let finite_origin =
-            |o: &urdf_rs::Pose| o.xyz.0.iter().chain(o.rpy.0.iter()).all(|v| v.is_finite());
-        if !finite_origin(&i.origin) {
-            return Err(format!("link `{name}`: inertial origin is not finite"));
-        }
-        for (k, c) in link.collision.iter().enumerate() {
-            let sizes: Vec<f64> = match &c.geometry {
-                urdf_rs::Geometry::Box { size } => size.0.to_vec(),
-                urdf_rs::Geometry::Cylinder { radius, length }
-                | urdf_rs::Geometry::Capsule { radius, length } => vec![*radius, *length],
-                urdf_rs::Geometry::Sphere { radius } => vec![*radius],
-                urdf_rs::Geometry::Mesh { .. } => Vec::new(),
-            };
-            if sizes.iter().any(|v| !(v.is_finite() && *v > 0.0)) || !finite_origin(&c.origin) {
-                return Err(format!(
-                    "link `{name}`: collision {k}: sizes {sizes:?} must be finite and > 0, at a finite origin"
-                ));
-            }
-        }
-    }
-    Ok(())
+    };
+    Ok([a, b])
 }
 
-/// Resolves a path given in a scenario relative to the scenario file.
-fn resolve(scenario: &Path, p: &Path) -> PathBuf {
-    if p.is_absolute() {
-        p.to_owned()
-    } else {
-        scenario.parent().unwrap_or(Path::new(".")).join(p)
+/// A link of an arm's URDF outside the arms' multibodies (a torso, a head; xArm's empty
+/// `world` link), fixed in the world.
+#[derive(Clone, Debug)]
+pub struct Fixture {
+    /// Whose model it belongs to: 0 arm A's, 1 arm B's.
+    pub model: usize,
+    /// Its URDF link name.
+    pub link: String,
+    /// `T_world_link`.
+    pub t_world_link: Isometry3<f64>,
+}
+
+/// The fixtures of both arms' URDFs, placed from each arm's base. When both arms come from one
+/// URDF with two base links (a dual-arm robot) its other links are placed once, from arm A's base, and arm B's
+/// base must be where that URDF puts it.
+fn fixtures(spec: &ScenarioSpec, path: &Path, arms: &[Arc<ArmModel>; 2]) -> Result<Vec<Fixture>> {
+    let bases = [spec.arm_a.base.isometry(), spec.arm_b.base.isometry()];
+    // One robot with two arms: one file, two base links. One file with one base link is a pair
+    // of identical robots, each with its own fixed links.
+    let same_file = arms[0].urdf_path.canonicalize().ok() == arms[1].urdf_path.canonicalize().ok()
+        && arms[0].chain.base_link != arms[1].chain.base_link;
+    let field = |message: String| Error::Field {
+        path: path.to_owned(),
+        cause: cdsim_controller::Error::Invalid {
+            field: "arm_b.base".into(),
+            message,
+        },
+    };
+    let mut out = Vec::new();
+    for (i, arm) in arms.iter().enumerate() {
+        if same_file && i == 1 {
+            break;
+        }
+        let poses = arm.link_poses();
+        let t_world_root = bases[i] * poses[&arm.chain.base_link].inverse();
+        let mut outside: Vec<&String> =
+            poses.keys().filter(|l| !arm.subtree.contains(*l)).collect();
+        if same_file {
+            if !spec.arm_b.fixed_joints.is_empty() {
+                return Err(Error::Field {
+                    path: path.to_owned(),
+                    cause: cdsim_controller::Error::Invalid {
+                        field: "arm_b.fixed_joints".into(),
+                        message: "both arms come from one URDF, whose fixed links are placed once, from arm_a.fixed_joints: set them there".into(),
+                    },
+                });
+            }
+            let b = &arms[1];
+            if arm.subtree.contains(&b.chain.base_link) || b.subtree.contains(&arm.chain.base_link)
+            {
+                return Err(field(format!(
+                    "both arms come from {} and one's base link lies below the other's: they would be one chain",
+                    arm.urdf_path.display()
+                )));
+            }
+            outside.retain(|l| !b.subtree.contains(*l));
+            let expected = t_world_root * poses[&b.chain.base_link];
+            let d = expected.inverse() * bases[1];
+            if d.translation.vector.norm() > 1e-6 || d.rotation.angle() > 1e-6 {
+                let (r, p, y) = expected.rotation.euler_angles();
+                let v = expected.translation.vector;
+                return Err(field(format!(
+                    "both arms come from one URDF, which puts arm B's base `{}` at {{ xyz = [{:.9}, {:.9}, {:.9}], rpy = [{:.9}, {:.9}, {:.9}] }} when arm A's is where arm_a.base says; arm_b.base must say that",
+                    b.chain.base_link, v.x, v.y, v.z, r, p, y
+                )));
+            }
+        }
+        for l in outside {
+            out.push(Fixture {
+                model: i,
+                link: l.clone(),
+                t_world_link: t_world_root * poses[l],
+            });
+        }
     }
+    Ok(out)
 }
 
 /// Sets `a.b.c` or `a.b[2]` in a TOML table, creating missing tables (the scenario's own parser

@@ -38,6 +38,7 @@
 /// [`crate::events`]); a `task.depth` short of it is refused.
 pub const COMPLETE_DEPTH_SHARE: f64 = 0.95;
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use cdsim_controller::controller::ControllerConfig;
@@ -86,7 +87,8 @@ impl HoleAxis {
     }
 }
 
-/// `[cell]`: the robot description shared by both arms.
+/// `[cell]`: the robot description both arms use unless their own table names another
+/// (`[arm_a] urdf`, …), and where `package://` URIs lead.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CellSpec {
@@ -98,6 +100,10 @@ pub struct CellSpec {
     /// Flange (tip) link of the chain.
     #[serde(default = "default_flange_link")]
     pub flange_link: String,
+    /// Where `package://NAME/…` mesh URIs lead: NAME → folder (relative to the scenario file).
+    /// A package not named here is looked up in `ROS_PACKAGE_PATH`.
+    #[serde(default)]
+    pub packages: BTreeMap<String, PathBuf>,
 }
 
 fn default_base_link() -> String {
@@ -108,16 +114,57 @@ fn default_flange_link() -> String {
     "lwr_flange".into()
 }
 
-/// `[arm_a]` / `[arm_b]`: one arm's placement and start state.
+/// How an arm's collision meshes become colliders.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum CollisionMode {
+    /// One convex hull per mesh: cheap, and closes the concavities (a hand's slot).
+    #[default]
+    Hull,
+    /// Several convex pieces per mesh (parry's V-HACD): keeps the concavities, costs more.
+    Decomposition,
+}
+
+/// `[arm_a]` / `[arm_b]`: one arm's robot, placement and start state.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmSpec {
-    /// Pose of the arm's base plate in the world (z up).
+    /// This arm's URDF (default `cell.urdf`), relative to the scenario file. Both arms may name
+    /// one file: the two arms of a dual-arm robot.
+    pub urdf: Option<PathBuf>,
+    /// This arm's base link (default `cell.base_link`).
+    pub base_link: Option<String>,
+    /// This arm's flange link (default `cell.flange_link`).
+    pub flange_link: Option<String>,
+    /// Pose of the arm's base link in the world (z up).
     pub base: PoseSpec,
-    /// Initial joint angles, rad (7).
+    /// Initial joint angles, rad (7); `cdsim place` solves them (it reads a file without them).
+    #[serde(default)]
     pub q_init: Vec<f64>,
     /// Initial joint stiffness, N·m/rad (7), > 0.
     pub joint_stiffness: Vec<f64>,
+    /// Values (rad or m) of the movable joints after the flange (a hand's fingers), which are
+    /// held rigid there; a joint not named stays at 0 clamped into its limits.
+    #[serde(default)]
+    pub flange_fixed_joints: BTreeMap<String, f64>,
+    /// Values of the movable joints outside the base → flange chain (a torso, a head), which
+    /// are held rigid there; a joint not named stays at 0 clamped into its limits.
+    #[serde(default)]
+    pub fixed_joints: BTreeMap<String, f64>,
+    /// How this arm's collision meshes become colliders.
+    #[serde(default)]
+    pub collision: CollisionMode,
+}
+
+impl ArmSpec {
+    /// The arm's URDF, base and flange link: its own, else the cell's.
+    pub fn robot<'a>(&'a self, cell: &'a CellSpec) -> (&'a std::path::Path, &'a str, &'a str) {
+        (
+            self.urdf.as_deref().unwrap_or(&cell.urdf),
+            self.base_link.as_deref().unwrap_or(&cell.base_link),
+            self.flange_link.as_deref().unwrap_or(&cell.flange_link),
+        )
+    }
 }
 
 /// `[object]`: the object frame Σ_obj on arm A's flange.
@@ -128,6 +175,35 @@ pub struct ObjectSpec {
     pub flange_to_object: PoseSpec,
     /// The hole's axis in Σ_obj.
     pub hole_axis: HoleAxis,
+    /// `T_world_obj`: where `cdsim place` puts the hole mouth (default: the shipped cells'
+    /// mouth at world (0.52, 0, 0.65) m, the hole opening towards +x of the world, see
+    /// [`ObjectSpec::world_pose`]). The run itself starts from `q_init`.
+    pub world_pose: Option<PoseSpec>,
+}
+
+impl ObjectSpec {
+    /// `T_world_obj` for placing the cell: `world_pose`, or the shipped cells' (the hole opening
+    /// towards +x of the world, arm B's side).
+    pub fn world_pose(&self) -> Isometry3<f64> {
+        if let Some(p) = &self.world_pose {
+            return p.isometry();
+        }
+        let (x, y, z) = (
+            nalgebra::Vector3::x(),
+            nalgebra::Vector3::y(),
+            nalgebra::Vector3::z(),
+        );
+        // Columns: Σ_obj's axes in the world; the hole axis is +x of the world.
+        let r = match self.hole_axis {
+            HoleAxis::X => nalgebra::Matrix3::from_columns(&[x, -z, y]),
+            HoleAxis::Y => nalgebra::Matrix3::from_columns(&[y, x, -z]),
+            HoleAxis::Z => nalgebra::Matrix3::from_columns(&[-z, y, x]),
+        };
+        Isometry3::from_parts(
+            Translation3::new(0.52, 0.0, 0.65),
+            UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r)),
+        )
+    }
 }
 
 /// `[tool]`: the tool frame Σ_T on arm B's flange.

@@ -103,6 +103,11 @@ pub struct InspectReport {
     pub ellipses: std::collections::BTreeMap<&'static str, EllipseReport>,
     /// What `cdsim run` of this scenario in the physics will cost ([`crate::cost`]).
     pub physics_run_cost: RunCost,
+    /// How far Σ_obj at this posture is from `object.world_pose`, where `cdsim place` puts it
+    /// (m, rad).
+    pub world_pose_offset: [f64; 2],
+    /// Each arm's robot model: chain, colliders, fixed links, the model checks' findings.
+    pub robots: Vec<super::robot_report::RobotReport>,
     /// The contact shapes the physics builds, in the flange frames that carry them: what a twin
     /// of the cell in another simulator needs (`benches/mujoco_twin.py`).
     pub geometry: Geometry,
@@ -250,6 +255,10 @@ impl InspectReport {
             t_flange_tool: homogeneous(&cell.t_flange_tool),
             arm_a: arm(&qa, &state.arm_a),
             arm_b: arm(&qb, &state.arm_b),
+            world_pose_offset: {
+                let d = scenario.spec().object.world_pose().inverse() * state.t_world_obj;
+                [d.translation.vector.norm(), d.rotation.angle()]
+            },
             t_world_obj: homogeneous(&state.t_world_obj),
             t_world_tool: homogeneous(&state.t_world_tool),
             t_obj_tool: homogeneous(&state.t_obj_tool),
@@ -263,6 +272,7 @@ impl InspectReport {
             at: "start",
             ellipses: ellipses(&k_c),
             physics_run_cost: RunCost::of(scenario, PlantKind::Physics),
+            robots: super::robot_report::RobotReport::of(scenario),
             geometry: Geometry::of(scenario, &cell),
         })
     }
@@ -328,6 +338,12 @@ impl fmt::Display for InspectReport {
         }
         writeln!(f, "\nT_world_obj:")?;
         write!(f, "{}", Rows(&self.t_world_obj, 0))?;
+        writeln!(
+            f,
+            "  {:.3} mm / {:.3} mrad from object.world_pose (where `cdsim place` puts it)",
+            1e3 * self.world_pose_offset[0],
+            1e3 * self.world_pose_offset[1]
+        )?;
         writeln!(f, "T_obj_tool (tool in the object frame):")?;
         write!(f, "{}", Rows(&self.t_obj_tool, 0))?;
         writeln!(
@@ -373,6 +389,10 @@ impl fmt::Display for InspectReport {
             "physics run: {} ticks, {} physics steps, {} block colliders: about {:.0} s of compute",
             c.ticks, c.physics_steps, c.block_pieces, c.estimate_s
         )?;
+        writeln!(f, "robots:")?;
+        for r in &self.robots {
+            write!(f, "{r}")?;
+        }
         Ok(())
     }
 }

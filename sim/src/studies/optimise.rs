@@ -349,14 +349,8 @@ pub fn as_start(scenario: &Scenario, opt: &PostureOptimum) -> Result<String> {
         path: scenario.path.clone(),
         message: e.to_string(),
     })?;
-    // The URDF by its absolute path: the new file may live anywhere.
-    let urdf = std::path::absolute(scenario.urdf_path()).unwrap_or(scenario.urdf_path());
-    if let Some(cell) = t.get_mut("cell").and_then(|c| c.as_table_mut()) {
-        cell.insert(
-            "urdf".into(),
-            toml::Value::String(urdf.display().to_string()),
-        );
-    }
+    // The URDFs and packages by absolute paths: the new file may live anywhere.
+    scenario.make_paths_absolute(&mut t);
     for (arm, q, k) in [
         ("arm_a", &opt.q_a, &opt.k_joint[..7]),
         ("arm_b", &opt.q_b, &opt.k_joint[7..]),
