@@ -15,7 +15,8 @@ from typing import Any, List, Literal, Optional, Tuple, TypedDict, Union
 import numpy as np
 
 __all__ = [
-    "Plant", "Mode", "StopKind", "Observation", "Command", "Divergence", "Stop", "TimeSeries", "Summary",
+    "Plant", "Mode", "StopKind", "Observation", "Command", "Divergence", "Stop", "TimeSeries", "Collision",
+    "Summary",
 ]
 
 #: The plant a run simulates.
@@ -109,6 +110,15 @@ class Timing(TypedDict):
     real_time_factor: float
 
 
+class Collision(TypedDict):
+    """Two bodies other than the peg and the block that touched: their names, the largest
+    normal force between them (N) and when they first touched (s)."""
+
+    between: List[str]
+    peak_force_n: float
+    first_s: float
+
+
 class _SummaryRequired(TypedDict):
     scenario: str
     description: str
@@ -175,3 +185,4 @@ class Summary(_SummaryRequired, total=False):
     peak_ft_torque_nm: float
     object_displacement_m: float
     max_joint_deflection_rad: float
+    collisions: List[Collision]

@@ -389,3 +389,40 @@ fn an_own_controller_runs_through_the_runner_with_the_full_summary_and_recording
         "a k_cms series was faked"
     );
 }
+
+/// A robot from its URDF is recorded as the physics has it: each mesh as its hull's triangles,
+/// a hand under the chain link it hangs on, the fixed links of a dual-arm URDF.
+#[test]
+fn mesh_colliders_hands_and_fixed_links_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = assets().join("../tests/data/dual_panda.toml");
+    let s = cdsim::Scenario::load(&scenario).unwrap();
+    let rrd = dir.path().join("dual.rrd");
+    cdsim::run::RunJob::default()
+        .steps(20)
+        .recording(&rrd)
+        .execute(&s)
+        .unwrap();
+    let chunks = chunks(&rrd);
+    let entities: BTreeSet<String> = chunks.iter().map(|c| c.entity_path().to_string()).collect();
+    for e in [
+        "/world/arm_a/left_panda_link3/geom_0/piece_0",
+        "/world/arm_b/right_panda_link8/right_panda_hand/geom_0/piece_0",
+        "/world/arm_a/left_panda_link8/left_panda_leftfinger/geom_3",
+        "/world/fixtures/torso/geom_0",
+        "/world/fixtures/head/geom_0",
+    ] {
+        assert!(entities.contains(e), "missing {e}");
+    }
+    // The hull's vertices, as many as the physics' collider has.
+    let mesh = chunks
+        .iter()
+        .find(|c| c.entity_path().to_string() == "/world/arm_a/left_panda_link3/geom_0/piece_0")
+        .unwrap();
+    let n: usize = mesh
+        .iter_slices::<[f32; 3]>(rerun::Mesh3D::descriptor_vertex_positions().component)
+        .map(|v| v.len())
+        .sum();
+    let key = ("left_panda_link3".to_owned(), 0);
+    assert_eq!(n, s.arms[0].meshes[&key].pieces[0].points.len());
+}

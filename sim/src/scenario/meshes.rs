@@ -143,7 +143,10 @@ pub fn convex_pieces(
     let pieces = compute(file, scale, mode)?;
     if let (Some(dir), Some(entry)) = (cache, &entry) {
         // A cache that cannot be written costs time, not correctness: no error.
-        let tmp = dir.join(format!("{key}.{}.tmp", std::process::id()));
+        // Unique per process and call: two threads may store the same mesh at once.
+        static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = dir.join(format!("{key}.{}.{n}.tmp", std::process::id()));
         let written = std::fs::create_dir_all(dir)
             .and_then(|_| std::fs::write(&tmp, serde_json::to_vec(&pieces).unwrap_or_default()))
             .and_then(|_| std::fs::rename(&tmp, entry));
