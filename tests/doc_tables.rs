@@ -88,10 +88,10 @@ fn the_agreement_check_fails_on_one_edited_figure() {
     );
 }
 
-#[test]
-fn the_compare_tables_of_results_and_readme_are_the_command_s() {
+/// `cdsim compare` of the shipped scenarios `names`: its table's header and rows.
+fn compare(names: &[&str]) -> (String, Vec<String>) {
     let assets = cdsim_suite::assets().join("scenarios");
-    let paths: Vec<_> = ["hole_x", "hole_y", "hole_z"]
+    let paths: Vec<_> = names
         .iter()
         .map(|n| assets.join(format!("{n}.toml")))
         .collect();
@@ -99,8 +99,14 @@ fn the_compare_tables_of_results_and_readme_are_the_command_s() {
     cdsim::studies::compare::compare_modes(&paths, None, &Registry::builtin(), &mut out).unwrap();
     let text = String::from_utf8(out).unwrap();
     let mut lines = text.lines();
-    let header = lines.next().unwrap();
-    let generated: Vec<String> = lines.skip(1).map(str::to_owned).collect();
+    let header = lines.next().unwrap().to_owned();
+    (header, lines.skip(1).map(str::to_owned).collect())
+}
+
+#[test]
+fn the_compare_tables_of_results_and_readme_are_the_command_s() {
+    let (header, generated) = compare(&["hole_x", "hole_y", "hole_z"]);
+    let header = header.as_str();
     let results = doc("docs/results.md");
     agree(&table_after(&results, header), &generated, header, &[]).unwrap_or_else(|e| {
         panic!("docs/results.md, the `cdsim compare` table: {e}; regenerate it with the command")
@@ -145,17 +151,8 @@ fn the_compare_tables_of_results_and_readme_are_the_command_s() {
 
 #[test]
 fn the_robots_compare_table_of_results_is_the_command_s() {
-    let assets = cdsim_suite::assets().join("scenarios");
-    let paths: Vec<_> = ["panda_hole_z", "xarm7_hole_z", "xarm7_panda_hole_z"]
-        .iter()
-        .map(|n| assets.join(format!("{n}.toml")))
-        .collect();
-    let mut out = Vec::new();
-    cdsim::studies::compare::compare_modes(&paths, None, &Registry::builtin(), &mut out).unwrap();
-    let text = String::from_utf8(out).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap();
-    let generated: Vec<String> = lines.skip(1).map(str::to_owned).collect();
+    let (header, generated) = compare(&["panda_hole_z", "xarm7_hole_z", "xarm7_panda_hole_z"]);
+    let header = header.as_str();
     let results = doc("docs/results.md");
     let section = &results[results.find("## Robots").expect("a Robots section")..];
     agree(&table_after(section, header), &generated, header, &[]).unwrap_or_else(|e| {

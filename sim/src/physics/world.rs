@@ -217,6 +217,11 @@ impl CellWorld {
     fn collisions(&self, h: f64, out: &mut Vec<Collision>) {
         out.clear();
         for pair in self.world.narrow_phase.contact_pairs() {
+            // Most pairs touch nothing: the cheap test first (the peg's 97 block pairs are most
+            // of them, and `block.contains` is a scan).
+            if !pair.has_any_active_contact() {
+                continue;
+            }
             let (a, b) = (pair.collider1, pair.collider2);
             let peg_in_hole = (a == self.peg && self.block.contains(&b))
                 || (b == self.peg && self.block.contains(&a));

@@ -38,23 +38,14 @@ impl Scenario {
     /// Reads, parses and checks a scenario file, and reads its URDF.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref().to_owned();
-        let text = std::fs::read_to_string(&path).map_err(|cause| Error::Io {
-            path: path.clone(),
-            what: "cannot read scenario",
-            cause,
-        })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&read(&path)?, path)
     }
 
     /// Reads a scenario to place its arms (`cdsim place`): a `q_init` that is missing or
     /// outside the URDF's limits is replaced by the posture nearest zero within the limits.
     pub fn load_to_place(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref().to_owned();
-        let text = std::fs::read_to_string(&path).map_err(|cause| Error::Io {
-            path: path.clone(),
-            what: "cannot read scenario",
-            cause,
-        })?;
+        let text = read(&path)?;
         let parse = |e: toml::de::Error| Error::Parse {
             path: path.clone(),
             message: e.to_string().trim_end().to_owned(),
@@ -346,6 +337,15 @@ impl Scenario {
         })?;
         Ok(dual_arm::join(&qa0, &qb))
     }
+}
+
+/// A scenario file's text.
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|cause| Error::Io {
+        path: path.to_owned(),
+        what: "cannot read scenario",
+        cause,
+    })
 }
 
 /// Both arms' models: taken from `previous` where their key is unchanged (a sweep's cases
