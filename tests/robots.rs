@@ -11,6 +11,7 @@ use cdsim::physics::world::CellWorld;
 use cdsim::scenario::CollisionMode;
 use cdsim::scenario::meshes;
 use cdsim::studies::place::{self, PlaceOptions};
+use cdsim_controller::interface::{Controller, JointCommand, Measurement};
 use cdsim_controller::{ArmVector, CellVector, dual_arm};
 
 fn vendored() -> PathBuf {
@@ -89,6 +90,47 @@ fn an_unreadable_mesh_fails_naming_the_file() {
     );
 }
 
+/// An OBJ mesh by a path relative to the URDF, with `<mesh scale>`, becomes the scaled hull.
+#[test]
+fn an_obj_mesh_by_relative_path_is_scaled() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("meshes")).unwrap();
+    let mut obj = String::new();
+    for v in 0..8 {
+        let c = |b: usize| if v >> b & 1 == 1 { 0.01 } else { -0.01 };
+        obj += &format!("v {} {} {}\n", c(0), c(1), c(2));
+    }
+    for f in [
+        [1, 3, 2],
+        [2, 3, 4],
+        [5, 6, 7],
+        [6, 8, 7],
+        [1, 2, 5],
+        [2, 6, 5],
+        [3, 7, 4],
+        [4, 7, 8],
+        [1, 5, 3],
+        [3, 5, 7],
+        [2, 4, 6],
+        [4, 8, 6],
+    ] {
+        obj += &format!("f {} {} {}\n", f[0], f[1], f[2]);
+    }
+    std::fs::write(dir.path().join("meshes/cube.obj"), obj).unwrap();
+    let text = std::fs::read_to_string(panda_urdf()).unwrap().replace(
+        r#"<mesh filename="package://example-robot-data/robots/panda_description/meshes/collision/link5.stl" />"#,
+        r#"<mesh filename="meshes/cube.obj" scale="2 3 4"/>"#,
+    );
+    let s = panda_with_urdf(dir.path(), &text).unwrap_or_else(|e| panic!("{e}"));
+    let mesh = &s.arms[0].meshes[&("panda_link5".to_owned(), 0)];
+    assert_eq!(mesh.file, dir.path().join("meshes/cube.obj"));
+    let p = &mesh.pieces[0].points;
+    for (k, half) in [0.02, 0.03, 0.04].into_iter().enumerate() {
+        let hi = p.iter().map(|v| v[k]).fold(f32::NEG_INFINITY, f32::max);
+        assert!((hi - half).abs() < 1e-6, "axis {k}: {hi}");
+    }
+}
+
 /// The pieces cover the mesh: the hull's bounding box is the mesh's (read here by mesh-loader
 /// directly), a decomposition of the concave hand has several pieces inside it, and the disk
 /// cache returns the very pieces it stored.
@@ -157,6 +199,9 @@ fn a_mesh_arm_collides_with_the_other_arm() {
             ("arm_b.base.xyz", cdsim_suite::array(&[0.45, 0.0, 0.0])),
             ("arm_a.q_init", cdsim_suite::array(&upright)),
             ("arm_b.q_init", cdsim_suite::array(&upright)),
+            // The run starts at q_init (the misaligned start is solved from the approach pose).
+            ("task.misalignment_offset", cdsim_suite::array(&[0.0, 0.0])),
+            ("task.misalignment_tilt", cdsim_suite::array(&[0.0, 0.0])),
         ],
     );
     let q0 = s.q_init();
@@ -190,6 +235,33 @@ fn a_mesh_arm_collides_with_the_other_arm() {
     }
     let (q2, _) = swing(&hollow);
     assert!(q2 > 1.15, "without meshes arm B stops at {q2} rad");
+
+    // The same lean commanded by a controller in a whole run: the summary names the pair.
+    struct Lean(CellVector);
+    impl Controller for Lean {
+        fn name(&self) -> &str {
+            "lean"
+        }
+        fn tick(&mut self, _: &Measurement) -> cdsim_controller::Result<JointCommand> {
+            Ok(JointCommand::hold(self.0, CellVector::repeat(300.0)))
+        }
+    }
+    let short = cdsim_suite::edit(&s, &[("task.duration", 1.5.into())]);
+    let summary = cdsim::run::RunJob::default()
+        .controller(Lean(lean))
+        .execute(&short)
+        .unwrap();
+    let c = &summary.physics.unwrap().collisions;
+    assert!(
+        c.iter().any(|c| c.peak_force_n > 0.5
+            && c.between
+                .iter()
+                .any(|n| n.starts_with("arm A's `panda_link"))
+            && c.between
+                .iter()
+                .any(|n| n.starts_with("arm B's `panda_link"))),
+        "{c:?}"
+    );
 }
 
 #[test]
