@@ -90,44 +90,98 @@ fn an_unreadable_mesh_fails_naming_the_file() {
     );
 }
 
-/// An OBJ mesh by a path relative to the URDF, with `<mesh scale>`, becomes the scaled hull.
-#[test]
-fn an_obj_mesh_by_relative_path_is_scaled() {
+/// A 2 cm cube's corners (±0.01 m) and its 12 triangles (0-based).
+fn cube() -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let corners = (0..8)
+        .map(|v| std::array::from_fn(|b| if v >> b & 1 == 1 { 0.01 } else { -0.01 }))
+        .collect();
+    let faces = vec![
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
+    ];
+    (corners, faces)
+}
+
+/// `panda_hole_z` with link 5's collision replaced by the cube in `file` (written beside the
+/// URDF, named relative to it) at `scale`: the hull's largest coordinate on each axis.
+fn cube_hull(file: &str, text: &str, scale: &str) -> [f32; 3] {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("meshes")).unwrap();
-    let mut obj = String::new();
-    for v in 0..8 {
-        let c = |b: usize| if v >> b & 1 == 1 { 0.01 } else { -0.01 };
-        obj += &format!("v {} {} {}\n", c(0), c(1), c(2));
-    }
-    for f in [
-        [1, 3, 2],
-        [2, 3, 4],
-        [5, 6, 7],
-        [6, 8, 7],
-        [1, 2, 5],
-        [2, 6, 5],
-        [3, 7, 4],
-        [4, 7, 8],
-        [1, 5, 3],
-        [3, 5, 7],
-        [2, 4, 6],
-        [4, 8, 6],
-    ] {
-        obj += &format!("f {} {} {}\n", f[0], f[1], f[2]);
-    }
-    std::fs::write(dir.path().join("meshes/cube.obj"), obj).unwrap();
-    let text = std::fs::read_to_string(panda_urdf()).unwrap().replace(
+    std::fs::write(dir.path().join("meshes").join(file), text).unwrap();
+    let urdf = std::fs::read_to_string(panda_urdf()).unwrap().replace(
         r#"<mesh filename="package://example-robot-data/robots/panda_description/meshes/collision/link5.stl" />"#,
-        r#"<mesh filename="meshes/cube.obj" scale="2 3 4"/>"#,
+        &format!(r#"<mesh filename="meshes/{file}" scale="{scale}"/>"#),
     );
-    let s = panda_with_urdf(dir.path(), &text).unwrap_or_else(|e| panic!("{e}"));
+    let s = panda_with_urdf(dir.path(), &urdf).unwrap_or_else(|e| panic!("{e}"));
     let mesh = &s.arms[0].meshes[&("panda_link5".to_owned(), 0)];
-    assert_eq!(mesh.file, dir.path().join("meshes/cube.obj"));
+    assert_eq!(mesh.file, dir.path().join("meshes").join(file));
     let p = &mesh.pieces[0].points;
+    std::array::from_fn(|k| p.iter().map(|v| v[k]).fold(f32::NEG_INFINITY, f32::max))
+}
+
+/// OBJ and DAE meshes by paths relative to the URDF, with `<mesh scale>`, become the scaled hull
+/// (STL is what the shipped robots use).
+#[test]
+fn obj_and_dae_meshes_by_relative_path_are_scaled() {
+    let (corners, faces) = cube();
+    let mut obj = String::new();
+    for c in &corners {
+        obj += &format!("v {} {} {}\n", c[0], c[1], c[2]);
+    }
+    for f in &faces {
+        obj += &format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
+    }
+    let hi = cube_hull("cube.obj", &obj, "2 3 4");
     for (k, half) in [0.02, 0.03, 0.04].into_iter().enumerate() {
-        let hi = p.iter().map(|v| v[k]).fold(f32::NEG_INFINITY, f32::max);
-        assert!((hi - half).abs() < 1e-6, "axis {k}: {hi}");
+        assert!((hi[k] - half).abs() < 1e-6, "obj, axis {k}: {}", hi[k]);
+    }
+    let positions: Vec<String> = corners.iter().flatten().map(|v| v.to_string()).collect();
+    let indices: Vec<String> = faces.iter().flatten().map(|v| v.to_string()).collect();
+    let dae = format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="cube" name="cube">
+      <mesh>
+        <source id="cube-pos">
+          <float_array id="cube-pos-array" count="24">{}</float_array>
+          <technique_common>
+            <accessor source="#cube-pos-array" count="8" stride="3">
+              <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+            </accessor>
+          </technique_common>
+        </source>
+        <vertices id="cube-vtx"><input semantic="POSITION" source="#cube-pos"/></vertices>
+        <triangles count="12">
+          <input semantic="VERTEX" source="#cube-vtx" offset="0"/>
+          <p>{}</p>
+        </triangles>
+      </mesh>
+    </geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="scene"><node id="cube-node"><instance_geometry url="#cube"/></node></visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+"##,
+        positions.join(" "),
+        indices.join(" ")
+    );
+    let hi = cube_hull("cube.dae", &dae, "1 1 2");
+    for (k, half) in [0.01, 0.01, 0.02].into_iter().enumerate() {
+        assert!((hi[k] - half).abs() < 1e-6, "dae, axis {k}: {}", hi[k]);
     }
 }
 
