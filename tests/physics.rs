@@ -125,3 +125,37 @@ fn shipped_scenarios_insert_with_bounded_forces_and_the_object_held() {
         );
     }
 }
+
+/// The peg pressed 3 mm past the hole's bottom: its contacts' overlap is reported, a small share
+/// of the 0.2 mm radial clearance (measured 2.0 µm, 1.0 %), and grows when the contact is made
+/// ten times softer (measured 32.5 µm at 24 Hz).
+#[test]
+fn the_peak_penetration_is_measured_and_follows_the_contact_softness() {
+    let s = cdsim_suite::load("hole_z");
+    let pressed = cdsim_suite::edit(&s, &[("task.depth", (s.spec().hole.depth + 0.003).into())]);
+    let run = |s: &cdsim::Scenario| {
+        let summary = RunJob::default().execute(s).unwrap();
+        summary.physics.unwrap()
+    };
+    let stiff = run(&pressed);
+    assert!(
+        stiff.peak_penetration_m > 0.0 && stiff.peak_penetration_share < 0.02,
+        "{} m, {} of the clearance",
+        stiff.peak_penetration_m,
+        stiff.peak_penetration_share
+    );
+    let half_clearance = 0.5 * s.spec().hole.clearance;
+    assert!(
+        (stiff.peak_penetration_share - stiff.peak_penetration_m / half_clearance).abs() < 1e-12
+    );
+    let soft = run(&cdsim_suite::edit(
+        &pressed,
+        &[("physics.contact_frequency_hz", 24.0.into())],
+    ));
+    assert!(
+        soft.peak_penetration_m > 5.0 * stiff.peak_penetration_m,
+        "{} against {} m",
+        soft.peak_penetration_m,
+        stiff.peak_penetration_m
+    );
+}

@@ -185,4 +185,6 @@ class Summary(_SummaryRequired, total=False):
     peak_ft_torque_nm: float
     object_displacement_m: float
     max_joint_deflection_rad: float
+    peak_penetration_m: float
+    peak_penetration_share: float
     collisions: List[Collision]

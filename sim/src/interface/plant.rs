@@ -107,6 +107,9 @@ pub struct ContactPoint {
     pub normal: Vector3<f64>,
     /// Force on the peg (N, world), friction included.
     pub force: Vector3<f64>,
+    /// How deep the peg is inside what it touches there (m, ≥ 0; 0 for a contact still apart):
+    /// the soft contact's overlap, which must stay a small share of the clearance.
+    pub penetration_m: f64,
 }
 
 impl ContactReading {

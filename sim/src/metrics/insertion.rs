@@ -56,6 +56,13 @@ pub struct InsertionSummary {
     pub object_displacement_m: f64,
     /// Largest deviation of the simulated joint angles from the controller's reference (rad).
     pub max_joint_deflection_rad: f64,
+    /// The deepest the peg went into what it touched, over the run's contact points (m): the
+    /// soft contacts' overlap, against the clearance it must stay well inside of.
+    #[serde(default)]
+    pub peak_penetration_m: f64,
+    /// That overlap as a share of the radial clearance (hole.clearance / 2).
+    #[serde(default)]
+    pub peak_penetration_share: f64,
     /// Every pair of bodies other than the peg and the block that touched (an arm's link
     /// against the other arm, the other's load or a fixed link), with its largest normal force
     /// (N) and when it first touched (s). Empty when only the peg touched the block.
@@ -185,11 +192,14 @@ pub struct InsertionMetrics {
     hole: Hole,
     /// The tip's depth at the last tick (m).
     last_depth: Option<f64>,
+    /// hole.clearance / 2 (m): what the peak penetration is a share of.
+    radial_clearance: f64,
 }
 
 impl InsertionMetrics {
-    /// Starts from the plant's first sample, for the scenario's hole at control period `dt`.
-    pub fn new(start: &Sample, hole: Hole, dt: f64) -> Self {
+    /// Starts from the plant's first sample, for the scenario's hole (its diametral
+    /// `clearance`, m) at control period `dt`.
+    pub fn new(start: &Sample, hole: Hole, clearance: f64, dt: f64) -> Self {
         Self {
             summary: InsertionSummary::default(),
             object_start: start.t_world_obj.translation.vector,
@@ -199,6 +209,7 @@ impl InsertionMetrics {
             filter: ForceFilter::new(hole, dt),
             hole,
             last_depth: None,
+            radial_clearance: 0.5 * clearance,
         }
     }
 }
@@ -232,6 +243,15 @@ impl Observer for InsertionMetrics {
             .max((obj.translation.vector - self.object_start).norm());
         let deflection = (sample.q - out.command.q_cmd).amax();
         s.max_joint_deflection_rad = s.max_joint_deflection_rad.max(deflection);
+        let deepest = contact
+            .points
+            .iter()
+            .map(|p| p.penetration_m)
+            .fold(0.0, f64::max);
+        if deepest > s.peak_penetration_m {
+            s.peak_penetration_m = deepest;
+            s.peak_penetration_share = deepest / self.radial_clearance;
+        }
         for c in &contact.collisions {
             match s.collisions.iter_mut().find(|k| k.between == c.between) {
                 Some(k) => k.peak_force_n = k.peak_force_n.max(c.force_n),

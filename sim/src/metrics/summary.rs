@@ -326,6 +326,15 @@ impl InsertionSummary {
             "peak F/T",
             format!("{:.2} N, {:.3} N·m", p.peak_ft_force_n, p.peak_ft_torque_nm),
         )?;
+        row(
+            f,
+            "peak penetration",
+            format!(
+                "{:.4} mm ({:.1} % of the radial clearance)",
+                1e3 * p.peak_penetration_m,
+                100.0 * p.peak_penetration_share
+            ),
+        )?;
         for c in &p.collisions {
             row(
                 f,

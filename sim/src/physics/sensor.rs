@@ -52,6 +52,7 @@ pub fn read(
                     point,
                     normal: if peg_is_first { -n } else { n },
                     force,
+                    penetration_m: (-units.length_si(p.dist)).max(0.0),
                 });
             }
         }

@@ -214,10 +214,10 @@ impl Run {
                 controller.k_cms(),
             ),
             naturalness: Naturalness::new(&self.scenario, start.q),
-            insertion: start
-                .contact
-                .is_some()
-                .then(|| InsertionMetrics::new(start, self.scenario.hole(), self.dt())),
+            insertion: start.contact.is_some().then(|| {
+                let clearance = self.scenario.spec().hole.clearance;
+                InsertionMetrics::new(start, self.scenario.hole(), clearance, self.dt())
+            }),
             detector: InsertionEvents::new(&self.scenario, &self.trajectory, self.dt()),
             events: Vec::new(),
             reports: Vec::new(),
