@@ -50,6 +50,9 @@
 //!   34.1 µs; in contact (a second run) 124.7, 206.8, 196.6, 208.9, 72.0 µs. An hour later,
 //!   after the xArm7's new start posture, all in one run: free 24.6, 64.0, 29.6, 53.6, 28.3 µs;
 //!   in contact 120.1, 176.9, 161.8, 165.2, 98.7 µs (this VM drifts by 20–30 % in an hour).
+//! - 2026-12-22, the NIST board's parts (`parts`), `-- part_tick --warm-up-time 1
+//!   --measurement-time 3`, one run: in contact shipped_20mm 143.6, round_4 301.5, ket_16
+//!   58.1 µs (97, 97 and 13 block colliders).
 
 use cdsim::interface::plant::{ContactReading, Plant};
 use cdsim::physics::PhysicsPlant;
@@ -243,5 +246,45 @@ fn cells(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, cells);
+/// The NIST task board's parts pressed into their holes' bottoms beside the shipped Ø 20 mm part,
+/// in one run: the Ø 3.988 mm pin (32 wall segments at 0.112 mm clearance, 454 Hz contacts) and
+/// the 16 × 10 mm KET pin (four walls, a rounded cuboid). The contact counts of each are printed.
+fn parts(c: &mut Criterion) {
+    let parts = [
+        ("shipped_20mm", "hole_z"),
+        ("round_4", "nist/round_4_z"),
+        ("ket_16", "nist/ket_16_z"),
+    ];
+    let mut reading = ContactReading::default();
+    let mut g = c.benchmark_group("part_tick_in_contact");
+    for (name, scenario) in parts {
+        let mut world = None;
+        g.bench_function(name, |b| {
+            let (p, q, k) = world.get_or_insert_with(|| {
+                let w = pressed(&cdsim_suite::load(scenario), false);
+                let (mut p, q, k) = w;
+                p.world.set_impedance(&q, &k);
+                p.world.advance(1e-3, &mut reading).unwrap();
+                eprintln!(
+                    "{name}: {} solver contacts with an impulse on the peg, {} block colliders",
+                    reading.points.len(),
+                    cdsim::scenario::scene::hole_pieces(
+                        &cdsim_suite::load(scenario).spec().peg,
+                        &cdsim_suite::load(scenario).spec().hole,
+                        2
+                    )
+                    .len()
+                );
+                (p, q, k)
+            });
+            b.iter(|| {
+                p.world.set_impedance(q, k);
+                p.world.advance(1e-3, &mut reading).unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, cells, parts);
 criterion_main!(benches);

@@ -20,9 +20,14 @@ use nalgebra::Vector3;
 /// hole_z with friction `mu`, a 2 mm chamfer, the physical hole `error` m off along x, the peg
 /// starting on the nominal axis.
 fn cell(mu: f64, tip: PegTip, error: f64) -> Scenario {
+    cell_in("hole_z", mu, tip, error)
+}
+
+/// [`cell`] on the shipped scenario `base` (hole along z).
+fn cell_in(base: &str, mu: f64, tip: PegTip, error: f64) -> Scenario {
     use cdsim_suite::{array, value};
     cdsim_suite::edit(
-        &cdsim_suite::load("hole_z"),
+        &cdsim_suite::load(base),
         &[
             ("physics.friction", mu.into()),
             ("peg.tip", value(tip)),
@@ -42,7 +47,12 @@ fn run(s: &Scenario, observe: &mut dyn Observer) {
 /// Axial friction and normal load summed over the ticks in which the peg slides into the bore
 /// (tip 5–35 mm deep, moving), for a friction coefficient `mu`.
 fn slide(mu: f64) -> (f64, f64, usize) {
-    let s = cell(mu, PegTip::Round, 0.001);
+    slide_in(&cell(mu, PegTip::Round, 0.001))
+}
+
+/// [`slide`] in the cell `s` (from 5 mm deep to 5 mm short of its hole's bottom).
+fn slide_in(s: &Scenario) -> (f64, f64, usize) {
+    let bottom = s.spec().hole.depth - 0.005;
     let axis = Vector3::z();
     let (mut friction, mut normal, mut ticks) = (0.0, 0.0, 0);
     let mut last_depth = f64::NAN;
@@ -50,7 +60,7 @@ fn slide(mu: f64) -> (f64, f64, usize) {
         let depth = tick.tip.depth;
         let moving = depth - last_depth > 1e-6;
         last_depth = depth;
-        if !(0.005..0.035).contains(&depth) || !moving {
+        if !(0.005..bottom).contains(&depth) || !moving {
             return Ok(());
         }
         let axis_world = sample.t_world_obj.rotation * axis;
@@ -63,7 +73,7 @@ fn slide(mu: f64) -> (f64, f64, usize) {
         ticks += 1;
         Ok(())
     };
-    run(&s, &mut observe);
+    run(s, &mut observe);
     (friction, normal, ticks)
 }
 
@@ -100,7 +110,11 @@ fn the_friction_check_tells_a_doubled_coefficient_apart() {
 /// Axial and lateral (radial, towards the hole axis) force on the peg summed over the ticks in
 /// which it touches only the chamfer, sliding down it, for a friction coefficient `mu`.
 fn chamfer_crossing(mu: f64) -> (f64, f64, usize) {
-    let s = cell(mu, PegTip::Flat, 0.0015);
+    chamfer_crossing_in(&cell(mu, PegTip::Flat, 0.0015))
+}
+
+/// [`chamfer_crossing`] in the cell `s` (its 2 mm chamfer; a rectangular hole's side across x).
+fn chamfer_crossing_in(s: &Scenario) -> (f64, f64, usize) {
     let hole = s.hole().t_obj_hole;
     let radius = s.hole().radius;
     let (mut axial, mut lateral, mut ticks) = (0.0, 0.0, 0);
@@ -130,7 +144,7 @@ fn chamfer_crossing(mu: f64) -> (f64, f64, usize) {
         ticks += 1;
         Ok(())
     };
-    run(&s, &mut observe);
+    run(s, &mut observe);
     (axial, lateral, ticks)
 }
 
@@ -164,4 +178,44 @@ fn crossing_the_45_degree_chamfer_the_force_ratio_is_coulombs() {
     }
     // A model with μ off by 2× (0.2 for 0.4) is outside the band.
     assert!((ratios[0] - coulomb(0.4)).abs() > 0.1 * coulomb(0.4));
+}
+
+/// The checks above at the NIST task board's tolerances: the Ø 3.988 mm pin in its Ø 4.1 mm hole
+/// (0.112 mm diametral clearance) and the 12 × 8 mm KET pin (0.217 mm), each on its `nist/`
+/// scenario's contact settings, with the 2 mm chamfer and the hole off the plan as above. The
+/// coefficient the friction ratio is read against is the simulated one; read against twice it,
+/// the same runs fail (the last assertion).
+#[test]
+fn at_the_boards_tolerances_friction_and_the_chamfer_ratio_are_coulombs() {
+    let coulomb = |mu: f64| (1.0 + mu) / (1.0 - mu);
+    let mu = 0.4;
+    for base in ["nist/round_4_z", "nist/ket_12_z"] {
+        let (friction, normal, ticks) = slide_in(&cell_in(base, mu, PegTip::Flat, 0.001));
+        let ratio = friction / normal;
+        eprintln!(
+            "{base}: axial friction / normal load = {ratio:.4} over {ticks} ticks (mean normal {:.3} N)",
+            normal / ticks.max(1) as f64
+        );
+        assert!(ticks > 300, "{base}: the peg slid for only {ticks} ticks");
+        assert!(
+            (ratio - mu).abs() < 0.05 * mu,
+            "{base}: friction ratio {ratio:.4}"
+        );
+        assert!(
+            (ratio - 2.0 * mu).abs() > 0.5 * mu,
+            "{base}: the check cannot tell μ from 2μ"
+        );
+        let (axial, lateral, ticks) = chamfer_crossing_in(&cell_in(base, mu, PegTip::Flat, 0.0015));
+        let ratio = axial / lateral;
+        eprintln!(
+            "{base}: on the chamfer for {ticks} ticks, axial/lateral = {ratio:.4} (Coulomb: {:.4})",
+            coulomb(mu)
+        );
+        assert!(ticks >= 20, "{base}: only {ticks} ticks on the chamfer");
+        assert!(
+            (ratio - coulomb(mu)).abs() < 0.1 * coulomb(mu),
+            "{base}: axial/lateral {ratio:.4}, Coulomb {:.4}",
+            coulomb(mu)
+        );
+    }
 }

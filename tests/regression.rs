@@ -11,7 +11,7 @@ const CDS_CMS: Entry = Entry::Paper(Mode::CdsCms);
 
 fn check_scenario(name: &str) {
     let s = cdsim_suite::load(name);
-    let file = baseline::baseline_path(&s.path, name);
+    let file = baseline::baseline_path(&s.path, &s.spec().name);
     let base = baseline::load(&file, name).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(base.modes.len(), 3, "{name}: every mode has a baseline");
     for (mode, entry) in &base.modes {
@@ -53,6 +53,28 @@ fn xarm7_hole_z_matches_its_baseline() {
 #[test]
 fn xarm7_panda_hole_z_matches_its_baseline() {
     check_scenario("xarm7_panda_hole_z");
+}
+
+/// The NIST task board's parts (`assets/scenarios/nist/`), one test per hole axis.
+fn check_nist(axis: &str) {
+    for part in cdsim::scenario::parts::NistPart::ALL {
+        check_scenario(&format!("nist/{}_{axis}", part.name()));
+    }
+}
+
+#[test]
+fn nist_parts_along_x_match_their_baselines() {
+    check_nist("x");
+}
+
+#[test]
+fn nist_parts_along_y_match_their_baselines() {
+    check_nist("y");
+}
+
+#[test]
+fn nist_parts_along_z_match_their_baselines() {
+    check_nist("z");
 }
 
 /// hole_z's cds_cms baseline, a fresh run of hole_z with `edit` applied, and the metrics of

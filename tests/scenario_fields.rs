@@ -46,6 +46,13 @@ const fn change(field: &'static str, value: &'static str, probe: Probe) -> Chang
     }
 }
 
+/// A rectangular 12 × 8 mm peg (the context of its section's fields).
+const RECTANGULAR: &[(&str, &str)] = &[
+    ("peg.shape", "\"rectangular\""),
+    ("peg.width", "0.012"),
+    ("peg.height", "0.008"),
+];
+
 /// A copy of the arm URDF with `lwr_link_3` twice as heavy (for `cell.urdf`).
 const HEAVIER_URDF: &str = "<heavier urdf>";
 
@@ -214,6 +221,27 @@ const CHANGES: &[Change] = &[
     change("physics.contact_damping_ratio", "0.5", World),
     change("physics.max_joint_speed", "1e-4", Physics),
     change("physics.length_unit", "1.0", World),
+    // hole_z gives diameter, clearance and chamfer itself: the shape is what the name changes.
+    change("part.nist", "\"ket_12\"", World),
+    Change {
+        field: "peg.shape",
+        value: "\"rectangular\"",
+        probe: World,
+        context: &[("peg.width", "0.012"), ("peg.height", "0.008")],
+    },
+    Change {
+        field: "peg.width",
+        value: "0.013",
+        probe: World,
+        context: RECTANGULAR,
+    },
+    Change {
+        field: "peg.height",
+        value: "0.009",
+        probe: World,
+        context: RECTANGULAR,
+    },
+    change("task.misalignment_roll", "0.02", Kinematic),
     change("peg.diameter", "0.019", World),
     change("peg.length", "0.07", World),
     change("peg.density", "2700.0", World),

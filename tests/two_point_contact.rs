@@ -51,15 +51,20 @@ const H: f64 = 1.0 / 4000.0;
 /// hole_z's peg (flat tip) and block, with a sharp mouth, friction `mu` and diametral clearance
 /// `clearance`.
 fn scenario(mu: f64, clearance: f64) -> Scenario {
-    cdsim_suite::edit(
-        &cdsim_suite::load("hole_z"),
-        &[
-            ("peg.tip", cdsim_suite::value(PegTip::Flat)),
-            ("hole.chamfer", 0.0.into()),
-            ("hole.clearance", clearance.into()),
-            ("physics.friction", mu.into()),
-        ],
-    )
+    scenario_in("hole_z", mu, Some(clearance))
+}
+
+/// [`scenario`] on the shipped scenario `base` (hole along z), its own clearance for `None`.
+fn scenario_in(base: &str, mu: f64, clearance: Option<f64>) -> Scenario {
+    let mut edits = vec![
+        ("peg.tip", cdsim_suite::value(PegTip::Flat)),
+        ("hole.chamfer", 0.0.into()),
+        ("physics.friction", mu.into()),
+    ];
+    if let Some(c) = clearance {
+        edits.push(("hole.clearance", c.into()));
+    }
+    cdsim_suite::edit(&cdsim_suite::load(base), &edits)
 }
 
 /// One tick in two-point contact: the load's m, Whitney's line at the tip's depth, and whether
@@ -83,16 +88,22 @@ struct Insertion {
 /// sharp mouth, fixed stiffness, friction `mu`, diametral `clearance`); the theory's friction is
 /// `mu_theory` (`mu` but for the test that the check can fail).
 fn insert(mu: f64, mu_theory: f64, tilt: f64, clearance: f64) -> Insertion {
+    insert_in(&scenario(mu, clearance), mu_theory, tilt)
+}
+
+/// [`insert`] in the cell `base`: tilted `tilt` about y, so in the x–z plane, where the peg is
+/// `d` across (a round peg's diameter, a rectangular one's width).
+fn insert_in(base: &Scenario, mu_theory: f64, tilt: f64) -> Insertion {
     use cdsim_suite::array;
     let s = cdsim_suite::edit(
-        &scenario(mu, clearance),
+        base,
         &[
             ("task.hole_position_error", array(&[0.0; 2])),
             ("task.misalignment_offset", array(&[0.0; 2])),
             ("task.misalignment_tilt", array(&[0.0, tilt])),
         ],
     );
-    let (d, length) = (s.spec().peg.diameter, s.spec().peg.length);
+    let (d, length) = (2.0 * s.spec().peg.half_section()[0], s.spec().peg.length);
     let mut ticks = Vec::new();
     let mut last_depth = f64::NAN;
     let mut observe = |tick: &Tick, _: &TickOutput, sample: &Sample| -> cdsim::Result<()> {
@@ -137,7 +148,7 @@ fn insert(mu: f64, mu_theory: f64, tilt: f64, clearance: f64) -> Insertion {
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// m / line over the sliding and the stalled two-point ticks.
@@ -215,6 +226,52 @@ fn in_two_point_contact_the_load_sits_on_whitneys_line_while_sliding_and_beyond_
     // clearance (7.7 mm < 8 mm: a tighter hole reaches two-point contact shallower at a tilt,
     // which is how the clearance ratio enters Whitney's wedging condition).
     assert_eq!(wedges, 2);
+}
+
+/// Whitney's line at the NIST board's tolerances: the Ø 3.988 mm pin at 0.112 mm diametral
+/// clearance and the 12 × 8 mm KET pin (0.217 mm, tilted across its 12 mm width), both with a
+/// sharp mouth on their `nist/` scenario's contact settings, at μ 0.4 and 20 mrad.
+#[test]
+fn at_the_boards_tolerances_the_two_point_load_sits_on_whitneys_line() {
+    let mu = 0.4;
+    for base in ["nist/round_4_z", "nist/ket_12_z"] {
+        let s = scenario_in(base, mu, None);
+        let d = 2.0 * s.spec().peg.half_section()[0];
+        let ins = insert_in(&s, mu, 0.02);
+        let (sliding, stalled) = ratios(&ins);
+        let wedge = ins.jam_depth.is_some_and(|l| l < mu * d);
+        let beyond =
+            stalled.iter().filter(|r| **r >= 0.9).count() as f64 / stalled.len().max(1) as f64;
+        eprintln!(
+            "{base}: jammed {} at {:.2} mm (μd {:.1} mm), {} sliding two-point ticks, m/line median {:.3}; {} stalled, {:.1} % at ≥ 0.9 of the line",
+            ins.jammed,
+            1e3 * ins.jam_depth.unwrap_or(f64::NAN),
+            1e3 * mu * d,
+            sliding.len(),
+            median(sliding.clone()),
+            stalled.len(),
+            100.0 * beyond
+        );
+        assert!(ins.jammed, "{base}: the tilted peg does not jam");
+        assert_eq!(ins.wedged, wedge, "{base}: the summary's `wedged`");
+        assert!(
+            sliding.len() >= 10,
+            "{base}: {} sliding ticks",
+            sliding.len()
+        );
+        let on_line = median(sliding);
+        assert!(
+            (on_line - 1.0).abs() < 0.15,
+            "{base}: sliding, the load is at {on_line:.3} of Whitney's line"
+        );
+        if !wedge {
+            assert!(
+                beyond > 0.98,
+                "{base}: jammed with l > μd, only {:.1} % of the stalled ticks on or beyond the line",
+                100.0 * beyond
+            );
+        }
+    }
 }
 
 #[test]
@@ -301,7 +358,7 @@ mod rig {
             let units = Units {
                 per_metre: s.physics.length_unit,
             };
-            let mut world = empty_world(&s.physics, &units);
+            let mut world = empty_world(&s.physics, s.physics.contact_frequency(&s.hole), &units);
             world.gravity = units.gravity(0.0);
             let block = world.bodies.insert(RigidBodyBuilder::fixed());
             for c in hole_colliders(

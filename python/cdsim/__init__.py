@@ -251,7 +251,8 @@ def assets_dir() -> _FsPath:
 def scenarios() -> list[str]:
     """The names of the shipped scenarios (``hole_x``, ``hole_y``, ``hole_z``: the paper's three
     experiments on two LWR 4+; ``panda_hole_z``, ``xarm7_hole_z``, ``xarm7_panda_hole_z``: the
-    same task on published robots)."""
+    same task on published robots; ``nist/round_4_x`` … ``nist/ket_16_z``: the NIST task board's
+    seven pins along each hole axis)."""
     return sorted(n[len("scenarios/") : -len(".toml")] for n, _ in _native.ASSETS if n.startswith("scenarios/"))
 
 

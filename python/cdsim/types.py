@@ -119,9 +119,18 @@ class Collision(TypedDict):
     first_s: float
 
 
+class Part(TypedDict):
+    """The NIST task board's part a scenario names, and the ``[peg]``/``[hole]`` fields it sets
+    beside the name (which win over the board's figures)."""
+
+    nist: str
+    overridden: List[str]
+
+
 class _SummaryRequired(TypedDict):
     scenario: str
     description: str
+    part: Optional[Part]
     controller: str
     mode: Optional[Mode]
     controller_parameters: Any
@@ -187,4 +196,6 @@ class Summary(_SummaryRequired, total=False):
     max_joint_deflection_rad: float
     peak_penetration_m: float
     peak_penetration_share: float
+    clearance_m: float
+    roll_error_final_rad: Optional[float]
     collisions: List[Collision]

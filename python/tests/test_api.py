@@ -283,7 +283,8 @@ def test_the_layout_comes_from_one_table():
 
 def test_the_shipped_scenarios_come_with_the_package(tmp_path, monkeypatch):
     monkeypatch.setenv("CDSIM_ASSETS", str(tmp_path / "cache"))
-    assert cdsim.scenarios() == ["hole_x", "hole_y", "hole_z", "panda_hole_z", "xarm7_hole_z", "xarm7_panda_hole_z"]
+    nist = [f"nist/{p}_{a}" for p in ["ket_12", "ket_16", "ket_8", "round_12", "round_16", "round_4", "round_8"] for a in "xyz"]
+    assert cdsim.scenarios() == sorted(["hole_x", "hole_y", "hole_z", "panda_hole_z", "xarm7_hole_z", "xarm7_panda_hole_z"] + nist)
     p = cdsim.scenario_path("hole_z")
     assert open(p).read() == open(scenario("hole_z")).read()
     assert (tmp_path / "cache").exists() and p.startswith(str(tmp_path / "cache"))
@@ -297,6 +298,9 @@ def test_the_shipped_scenarios_come_with_the_package(tmp_path, monkeypatch):
     assert os.path.isfile(os.path.join(meshes, "panda_description", "meshes", "collision", "hand.stl"))
     summary = cdsim.run(panda, overrides=SHORT)
     assert summary["scenario"] == "panda_hole_z" and summary["collisions"] == []
+    # A NIST part's cell, one folder down, with its URDF two up and its named part.
+    ket = cdsim.run(cdsim.scenario_path("nist/ket_12_z"), overrides=SHORT)
+    assert ket["part"] == {"nist": "ket_12", "overridden": []} and ket["roll_error_final_rad"] is not None
 
 
 def test_a_missing_extra_names_the_extra(monkeypatch, tmp_path):

@@ -167,6 +167,41 @@ const REJECTED: &[(&str, Edit, &[&str])] = &[
         &["hole.chamfer", "0.05"],
     ),
     (
+        "a rectangular peg without its section",
+        |s| set(s, "peg", "shape", toml::Value::String("rectangular".into())),
+        &["edited.toml", "peg.width", "must be finite and > 0"],
+    ),
+    (
+        "an unknown NIST part",
+        |s| set(s, "part", "nist", toml::Value::String("round_9".into())),
+        &["edited.toml", "round_9", "round_4"],
+    ),
+    (
+        "a round tip on a KET pin",
+        |s| {
+            set(s, "part", "nist", toml::Value::String("ket_8".into()));
+            set(s, "peg", "tip", toml::Value::String("round".into()));
+        },
+        &["peg.tip", "rectangular"],
+    ),
+    (
+        "a KET 16 hole too wide for its block",
+        |s| {
+            set(s, "part", "nist", toml::Value::String("ket_16".into()));
+            set(s, "hole", "block_width", toml::Value::Float(0.02));
+        },
+        &["hole.block_width", "leaves no wall"],
+    ),
+    (
+        "a KET 16 chamfer wider than its block's wall",
+        |s| {
+            set(s, "part", "nist", toml::Value::String("ket_16".into()));
+            set(s, "hole", "block_width", toml::Value::Float(0.024));
+            set(s, "hole", "chamfer", toml::Value::Float(0.003));
+        },
+        &["hole.chamfer", "0.003"],
+    ),
+    (
         "NaN peg diameter",
         |s| set(s, "peg", "diameter", toml::Value::Float(f64::NAN)),
         &["peg.diameter", "NaN"],

@@ -105,7 +105,7 @@ impl InsertionEvents {
         let window = ((JAM_WINDOW_S / dt).round() as usize).max(1);
         Self {
             hole: scenario.hole(),
-            wedge_depth: s.physics.friction * s.peg.diameter,
+            wedge_depth: s.physics.friction * s.peg.across(),
             trajectory: *trajectory,
             depths: VecDeque::with_capacity(window + 1),
             window,

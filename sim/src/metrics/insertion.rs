@@ -9,7 +9,7 @@ use crate::error::Error;
 use crate::interface::events::EventKind;
 use crate::interface::observer::{Observer, Tick, TickOutput};
 use crate::interface::plant::{ContactReading, Sample};
-use crate::scenario::scene::Hole;
+use crate::scenario::scene::{self, Hole};
 
 /// The physics part of the summary.
 #[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
@@ -63,6 +63,14 @@ pub struct InsertionSummary {
     /// That overlap as a share of the radial clearance (hole.clearance / 2).
     #[serde(default)]
     pub peak_penetration_share: f64,
+    /// The hole's diametral clearance (m): what the penetration is a share of, and the x of a
+    /// sweep over parts (`part.nist`).
+    #[serde(default)]
+    pub clearance_m: f64,
+    /// A rectangular peg's roll about the hole axis off its (physical) hole's section at the
+    /// end of the run (rad, in (−π/2, π/2]; `scene::roll`); absent for a round peg.
+    #[serde(default)]
+    pub roll_error_final_rad: Option<f64>,
     /// Every pair of bodies other than the peg and the block that touched (an arm's link
     /// against the other arm, the other's load or a fixed link), with its largest normal force
     /// (N) and when it first touched (s). Empty when only the peg touched the block.
@@ -201,7 +209,10 @@ impl InsertionMetrics {
     /// `clearance`, m) at control period `dt`.
     pub fn new(start: &Sample, hole: Hole, clearance: f64, dt: f64) -> Self {
         Self {
-            summary: InsertionSummary::default(),
+            summary: InsertionSummary {
+                clearance_m: clearance,
+                ..Default::default()
+            },
             object_start: start.t_world_obj.translation.vector,
             dt,
             contact_ticks: 0,
@@ -221,6 +232,10 @@ impl Observer for InsertionMetrics {
         };
         let s = &mut self.summary;
         let obj = &sample.t_world_obj;
+        if self.hole.rectangular {
+            let t_hole_tool = (obj * self.hole.t_obj_hole).inverse() * sample.t_world_tool;
+            s.roll_error_final_rad = Some(scene::roll(&t_hole_tool, self.hole.axis_index));
+        }
         s.insertion_depth_m = tick.tip.depth;
         s.max_insertion_depth_m = s.max_insertion_depth_m.max(tick.tip.depth);
         for e in tick.events {

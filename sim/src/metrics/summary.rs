@@ -30,6 +30,10 @@ pub struct Summary {
     pub scenario: String,
     /// The scenario's free-text description.
     pub description: String,
+    /// The NIST board's part the scenario names (`[part] nist`), and the `[peg]`/`[hole]` fields
+    /// it set beside the name, which win over the board's figures; null without a named part.
+    #[serde(default)]
+    pub part: Option<PartSummary>,
     /// The controller that ran ([`cdsim_controller::interface::Controller::name`]; `cds` is the
     /// paper's).
     pub controller: String,
@@ -372,11 +376,19 @@ pub struct FinalState {
     pub t_world_tool: nalgebra::Isometry3<f64>,
 }
 
+/// A named part and what the scenario changed of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PartSummary {
+    pub nist: String,
+    pub overridden: Vec<String>,
+}
+
 /// What a run was, for its summary.
 #[derive(Clone, Debug)]
 pub struct RunInfo {
     pub scenario: String,
     pub description: String,
+    pub part: Option<PartSummary>,
     pub controller: String,
     pub controller_parameters: serde_json::Value,
     pub mode: Option<Mode>,
@@ -407,6 +419,7 @@ impl Summary {
         Summary {
             scenario: info.scenario.clone(),
             description: info.description.clone(),
+            part: info.part.clone(),
             controller: info.controller.clone(),
             controller_parameters: info.controller_parameters.clone(),
             mode: info.mode,

@@ -143,6 +143,16 @@ impl Extent {
                     half: shape.as_cuboid()?.half_extents,
                 }
             }
+            ShapeType::RoundCuboid => {
+                // The cuboid the rounded one is inscribed in: a bound, as the gaps must be.
+                let rc = shape.as_round_cuboid()?;
+                let r = pose.rotation;
+                Extent::Box {
+                    centre: pose.translation,
+                    axes: [r * Vector::X, r * Vector::Y, r * Vector::Z],
+                    half: rc.inner_shape.half_extents + Vector::splat(rc.border_radius),
+                }
+            }
             ShapeType::RoundCylinder => {
                 let rc = shape.as_round_cylinder()?;
                 let c = &rc.inner_shape;

@@ -39,6 +39,16 @@ pub fn peg_collider(
             )
             .position(units.pose(&(centre * y_to_z)))
         }
+        PegProfile::RoundCuboid {
+            half_extents: h,
+            edge_radius,
+        } => ColliderBuilder::round_cuboid(
+            units.length(h.x - edge_radius),
+            units.length(h.y - edge_radius),
+            units.length(h.z - edge_radius),
+            units.length(edge_radius),
+        )
+        .position(units.pose(&centre)),
     };
     builder
         .density(units.density(peg.density))

@@ -42,9 +42,10 @@ pub struct CellWorld {
     contacts: LoadPathContacts,
 }
 
-/// An empty rapier world with the integration and contact settings of `spec` in `units`: what
-/// the cell and the contact rig share.
-pub fn empty_world(spec: &PhysicsSpec, units: &Units) -> PhysicsWorld {
+/// An empty rapier world with the integration and contact settings of `spec` in `units`, contacts
+/// of natural frequency `contact_hz` ([`PhysicsSpec::contact_frequency`]): what the cell and the
+/// contact rig share.
+pub fn empty_world(spec: &PhysicsSpec, contact_hz: f64, units: &Units) -> PhysicsWorld {
     let mut world = PhysicsWorld::new();
     let ip = &mut world.integration_parameters;
     // The "normalized" lengths below are in metres: rapier multiplies them by this.
@@ -54,9 +55,9 @@ pub fn empty_world(spec: &PhysicsSpec, units: &Units) -> PhysicsWorld {
     ip.contact_recycling = false;
     ip.contact_clustering = false;
     ip.normalized_prediction_distance = spec.prediction_distance as Real;
-    ip.contact_softness.natural_frequency = spec.contact_frequency_hz as Real;
+    ip.contact_softness.natural_frequency = contact_hz as Real;
     ip.contact_softness.damping_ratio = spec.contact_damping_ratio as Real;
-    ip.static_contact_softness.natural_frequency = 2.0 * spec.contact_frequency_hz as Real;
+    ip.static_contact_softness.natural_frequency = 2.0 * contact_hz as Real;
     ip.static_contact_softness.damping_ratio = spec.contact_damping_ratio as Real;
     world
 }
@@ -117,7 +118,7 @@ impl CellWorld {
         let units = Units {
             per_metre: spec.length_unit,
         };
-        let mut world = empty_world(spec, &units);
+        let mut world = empty_world(spec, spec.contact_frequency(hole), &units);
         world.gravity = units.gravity(9.81);
 
         let qa: Vec<f64> = q0.iter().take(ARM_DOF).copied().collect();

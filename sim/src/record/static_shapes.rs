@@ -145,6 +145,11 @@ fn log_parts(rec: &RecordingStream, scenario: &Scenario) -> rerun::RecordingStre
             .with_centers([v3(&centre)])
             .with_colors([PEG]),
         ),
+        scene::PegProfile::RoundCuboid { half_extents, .. } => rec.log_static(
+            "world/tool/peg",
+            &rerun::Boxes3D::from_centers_and_half_sizes([v3(&centre)], [v3(&half_extents)])
+                .with_colors([PEG]),
+        ),
     }
 }
 

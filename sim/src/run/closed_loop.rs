@@ -27,7 +27,7 @@ use crate::interface::stop::{Stage, Stop};
 use crate::metrics::control::ControlMetrics;
 use crate::metrics::insertion::InsertionMetrics;
 use crate::metrics::naturalness::Naturalness;
-use crate::metrics::summary::{FinalState, RunInfo, Summary};
+use crate::metrics::summary::{FinalState, PartSummary, RunInfo, Summary};
 use crate::scenario::loaded::Scenario;
 use crate::scenario::scene::TipState;
 use crate::scenario::trajectory::InsertionTrajectory;
@@ -151,6 +151,7 @@ impl Run {
         let k_desired = scenario.k_desired();
         let q0 = scenario.start_configuration(&cell)?;
         let state = cell.state(&q0);
+        scenario.check_roll(&state.t_obj_tool)?;
         let trajectory = scenario.trajectory(&state.t_obj_tool);
         let object_position = state.t_world_obj.translation.vector;
         // The paper's controller at the start: the start stiffness and the force bound.
@@ -352,6 +353,10 @@ impl Run {
         let info = RunInfo {
             scenario: self.scenario.spec().name.clone(),
             description: self.scenario.spec().description.clone(),
+            part: self.scenario.spec().part.nist.map(|p| PartSummary {
+                nist: p.name().to_owned(),
+                overridden: self.scenario.spec().part.overridden.clone(),
+            }),
             controller: s.name,
             controller_parameters: self.controller_parameters.clone(),
             mode: self.mode,

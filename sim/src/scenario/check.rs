@@ -6,7 +6,8 @@ use cdsim_controller::controller::ControllerConfig;
 use cdsim_controller::{ARM_DOF, CellVector, Error, Matrix6, Result, Vector6, validate};
 
 use super::tables::{
-    ArmSpec, HoleSpec, PegSpec, PhysicsSpec, PoseSpec, ScenarioSpec, StiffnessSpec, TaskSpec,
+    ArmSpec, HoleSpec, PegSpec, PegTip, PhysicsSpec, PoseSpec, ScenarioSpec, Section,
+    StiffnessSpec, TaskSpec,
 };
 
 fn invalid(field: &str, message: String) -> Error {
@@ -180,6 +181,7 @@ impl TaskSpec {
         non_negative("task.depth", self.depth)?;
         validate::finite("task.misalignment_offset", &self.misalignment_offset)?;
         validate::finite("task.misalignment_tilt", &self.misalignment_tilt)?;
+        validate::finite("task.misalignment_roll", &[self.misalignment_roll])?;
         validate::finite("task.hole_position_error", &self.hole_position_error)?;
         validate::finite("task.hole_orientation_error", &self.hole_orientation_error)
     }
@@ -190,7 +192,10 @@ impl PhysicsSpec {
         validate::finite("physics.damping_ratio", &[self.damping_ratio])?;
         for (field, v) in [
             ("physics.prediction_distance", self.prediction_distance),
-            ("physics.contact_frequency_hz", self.contact_frequency_hz),
+            (
+                "physics.contact_frequency_hz",
+                self.contact_frequency_hz.unwrap_or(1.0),
+            ),
             ("physics.contact_damping_ratio", self.contact_damping_ratio),
             ("physics.max_joint_speed", self.max_joint_speed),
             ("physics.length_unit", self.length_unit),
@@ -231,6 +236,8 @@ fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
     // The cell is a metre across: larger parts are typos, and parry's EPA fails on them.
     for (field, v) in [
         ("peg.diameter", peg.diameter),
+        ("peg.width", peg.width),
+        ("peg.height", peg.height),
         ("peg.length", peg.length),
         ("hole.clearance", hole.clearance),
         ("hole.depth", hole.depth),
@@ -242,28 +249,7 @@ fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
             return Err(invalid(field, format!("= {v} m: must be at most 1 m")));
         }
     }
-    positive("peg.diameter", peg.diameter)?;
-    positive("peg.length", peg.length)?;
-    positive("peg.density", peg.density)?;
-    positive("peg.edge_radius", peg.edge_radius)?;
-    if 2.0 * peg.edge_radius >= peg.diameter.min(peg.length) {
-        return Err(invalid(
-            "peg.edge_radius",
-            format!(
-                "= {} m: must be below half the peg's diameter and length",
-                peg.edge_radius
-            ),
-        ));
-    }
-    if peg.length < peg.diameter {
-        return Err(invalid(
-            "peg.length",
-            format!(
-                "= {} m is shorter than the diameter ({} m)",
-                peg.length, peg.diameter
-            ),
-        ));
-    }
+    check_peg(peg)?;
     if !(hole.clearance.is_finite() && hole.clearance > 0.0) {
         return Err(invalid(
             "hole.clearance",
@@ -279,13 +265,15 @@ fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
     positive("hole.density", hole.density)?;
     // Each segment is up to three cuboids of the broad and narrow phase: 512 is a fine polygon
     // (0.002 % radius error) and a bounded world.
-    if !(8..=512).contains(&hole.segments) {
+    if peg.shape == Section::Round && !(8..=512).contains(&hole.segments) {
         return Err(invalid(
             "hole.segments",
             format!("= {}: must be in 8..=512", hole.segments),
         ));
     }
-    let radius = crate::scenario::scene::hole_radius(peg, hole);
+    // A round hole's radius, a rectangular one's longer half side: where the wall is thinnest.
+    let [a, b] = crate::scenario::scene::hole_half_section(peg, hole);
+    let radius = a.max(b);
     if radius >= 0.5 * hole.block_width - 0.002 {
         return Err(invalid(
             "hole.block_width",
@@ -307,6 +295,55 @@ fn check_geometry(peg: &PegSpec, hole: &HoleSpec) -> Result<()> {
             format!(
                 "= {} m must be in [0, min(depth, {:.4} m)): below the hole's depth, with 1 mm of wall around it",
                 hole.chamfer, wall
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The peg alone: positive sizes of its section, a fillet that fits it, a tip its section can
+/// have, and a length at least its width.
+fn check_peg(peg: &PegSpec) -> Result<()> {
+    positive("peg.length", peg.length)?;
+    positive("peg.density", peg.density)?;
+    positive("peg.edge_radius", peg.edge_radius)?;
+    let (thinnest, thinnest_field) = match peg.shape {
+        Section::Round => {
+            positive("peg.diameter", peg.diameter)?;
+            (peg.diameter, "diameter")
+        }
+        Section::Rectangular => {
+            positive("peg.width", peg.width)?;
+            positive("peg.height", peg.height)?;
+            if peg.tip == PegTip::Round {
+                return Err(invalid(
+                    "peg.tip",
+                    "= \"round\": a rectangular peg has a flat (filleted) end".into(),
+                ));
+            }
+            if peg.width <= peg.height {
+                (peg.width, "width")
+            } else {
+                (peg.height, "height")
+            }
+        }
+    };
+    if 2.0 * peg.edge_radius >= thinnest.min(peg.length) {
+        return Err(invalid(
+            "peg.edge_radius",
+            format!(
+                "= {} m: must be below half the peg's {thinnest_field} and length",
+                peg.edge_radius
+            ),
+        ));
+    }
+    if peg.length < peg.across() {
+        return Err(invalid(
+            "peg.length",
+            format!(
+                "= {} m is shorter than the peg is across ({} m)",
+                peg.length,
+                peg.across()
             ),
         ));
     }

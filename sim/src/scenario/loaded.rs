@@ -10,8 +10,9 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use crate::error::{Error, Result};
 use serde::Deserialize;
 
+use crate::scenario::parts;
 use crate::scenario::robot::{ArmModel, ModelKey};
-use crate::scenario::scene::Hole;
+use crate::scenario::scene::{self, Hole};
 use crate::scenario::tables::ScenarioSpec;
 use crate::scenario::trajectory::InsertionTrajectory;
 use std::sync::Arc;
@@ -50,7 +51,9 @@ impl Scenario {
             path: path.clone(),
             message: e.to_string().trim_end().to_owned(),
         };
+        let table: toml::Table = toml::from_str(&text).map_err(parse)?;
         let mut spec: ScenarioSpec = toml::from_str(&text).map_err(parse)?;
+        spec = with_part(spec, &table, &path)?;
         let models = load_models(&spec, &path, None)?;
         for (arm, model) in [&mut spec.arm_a, &mut spec.arm_b].into_iter().zip(&models) {
             let (lo, hi) = model.chain.position_limits();
@@ -91,6 +94,7 @@ impl Scenario {
         // Parsed from the text (errors with line numbers), and kept as a table for `with`.
         let spec: ScenarioSpec = toml::from_str(text).map_err(parse)?;
         let table: toml::Table = toml::from_str(text).map_err(parse)?;
+        let spec = with_part(spec, &table, &path)?;
         Self::checked(spec, table, path, None)
     }
 
@@ -107,8 +111,12 @@ impl Scenario {
                 message: format!("{p}: {message}"),
             })?;
         }
-        let spec = ScenarioSpec::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
-            Error::Parse {
+        let (resolved, overridden) = parts::resolve(&table).map_err(|message| Error::Parse {
+            path: self.path.clone(),
+            message,
+        })?;
+        let mut spec =
+            ScenarioSpec::deserialize(toml::Value::Table(resolved)).map_err(|e| Error::Parse {
                 path: self.path.clone(),
                 message: format!(
                     "with {}: {}",
@@ -119,8 +127,8 @@ impl Scenario {
                         .join(", "),
                     e.to_string().trim_end()
                 ),
-            }
-        })?;
+            })?;
+        spec.part.overridden = overridden;
         Self::checked(spec, table, self.path.clone(), Some(self))
     }
 
@@ -131,8 +139,9 @@ impl Scenario {
     pub fn edited(&self, edit: impl FnOnce(&mut ScenarioSpec)) -> Result<Scenario> {
         let mut spec = self.spec.clone();
         edit(&mut spec);
-        let table = toml::Table::try_from(&spec)
+        let mut table = toml::Table::try_from(&spec)
             .map_err(|e| Error::serialise(&self.path, "the edited scenario", e))?;
+        parts::unresolve(&mut table, spec.part.nist, &spec.part.overridden);
         Self::checked(spec, table, self.path.clone(), Some(self))
     }
 
@@ -290,17 +299,54 @@ impl Scenario {
         Hole::of(&self.spec)
     }
 
-    /// The task's relative trajectory from the start pose `t_obj_tool` (the nominal hole's axis).
+    /// The task's relative trajectory from the start pose `t_obj_tool` (the nominal hole's
+    /// axis); a rectangular peg's start roll off the nominal hole is turned back over the stroke.
     pub fn trajectory(&self, t_obj_tool: &Isometry3<f64>) -> InsertionTrajectory {
-        InsertionTrajectory::new(*t_obj_tool, self.hole_axis(), &self.spec.task)
+        let roll = if self.hole().rectangular {
+            scene::roll(t_obj_tool, self.spec.object.hole_axis.index())
+        } else {
+            0.0
+        };
+        InsertionTrajectory::new(*t_obj_tool, self.hole_axis(), &self.spec.task).unrolling(roll)
+    }
+
+    /// A rectangular peg's roll at the start `t_obj_tool` off the nominal hole, refused beyond
+    /// 0.1 rad past `task.misalignment_roll`: that is no misalignment but a tool frame turned
+    /// against the hole's sides (the trajectory would turn it back over the stroke).
+    pub fn check_roll(&self, t_obj_tool: &Isometry3<f64>) -> Result<()> {
+        if !self.hole().rectangular {
+            return Ok(());
+        }
+        let roll = scene::roll(t_obj_tool, self.spec.object.hole_axis.index());
+        let beyond = roll - self.spec.task.misalignment_roll;
+        if beyond.abs() <= 0.1 {
+            return Ok(());
+        }
+        Err(Error::Field {
+            path: self.path.clone(),
+            cause: cdsim_controller::Error::Invalid {
+                field: "tool.flange_to_tool".into(),
+                message: format!(
+                    "at q_init the rectangular peg's x_T is turned {beyond:.3} rad about the hole \
+                     axis off the hole's width (the axis of Σ_obj after the hole axis): turn \
+                     Σ_T by {:.3} rad about its z (rpy[2]), or give the turn as \
+                     task.misalignment_roll",
+                    beyond
+                ),
+            },
+        })
     }
 
     /// The start configuration: `q_init` with arm B moved (by IK) so that the peg starts at the
-    /// approach pose displaced by `task.misalignment_offset` and tilted by `misalignment_tilt`.
+    /// approach pose displaced by `task.misalignment_offset`, rolled by `misalignment_roll` and
+    /// tilted by `misalignment_tilt`.
     pub fn start_configuration(&self, cell: &DualArmCell) -> Result<CellVector> {
         let q = self.q_init();
         let t = &self.spec.task;
-        if t.misalignment_offset == [0.0; 2] && t.misalignment_tilt == [0.0; 2] {
+        if t.misalignment_offset == [0.0; 2]
+            && t.misalignment_tilt == [0.0; 2]
+            && t.misalignment_roll == 0.0
+        {
             return Ok(q);
         }
         let a = self.spec.object.hole_axis.index();
@@ -312,9 +358,9 @@ impl Scenario {
         let aligned = state.t_obj_tool;
         let tilt = UnitQuaternion::from_scaled_axis(
             u * t.misalignment_tilt[0] + v * t.misalignment_tilt[1],
-        );
+        ) * UnitQuaternion::from_scaled_axis(Vector3::ith(a, t.misalignment_roll));
         let offset = u * t.misalignment_offset[0] + v * t.misalignment_offset[1];
-        // Tilt about the tip, then shift: both expressed in Σ_obj.
+        // Roll and tilt about the tip, then shift: all expressed in Σ_obj.
         let target_obj_tool = Isometry3::from_parts(
             Translation3::from(aligned.translation.vector + offset),
             tilt * aligned.rotation,
@@ -340,6 +386,24 @@ impl Scenario {
 }
 
 /// A scenario file's text.
+/// `spec` (read from `table`) with `[part] nist`'s fields filled where the file leaves them out,
+/// and the ones it gives beside it listed. Read twice only when a part is named, so that the
+/// errors of a plain file keep their line numbers.
+fn with_part(spec: ScenarioSpec, table: &toml::Table, path: &Path) -> Result<ScenarioSpec> {
+    if spec.part.nist.is_none() {
+        return Ok(spec);
+    }
+    let parse = |message: String| Error::Parse {
+        path: path.to_owned(),
+        message,
+    };
+    let (resolved, overridden) = parts::resolve(table).map_err(parse)?;
+    let mut spec = ScenarioSpec::deserialize(toml::Value::Table(resolved))
+        .map_err(|e| parse(e.to_string().trim_end().to_owned()))?;
+    spec.part.overridden = overridden;
+    Ok(spec)
+}
+
 fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|cause| Error::Io {
         path: path.to_owned(),

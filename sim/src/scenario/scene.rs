@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::scenario::tables::{HoleSpec, PegSpec, PegTip, ScenarioSpec, TaskSpec};
+use crate::scenario::tables::{HoleSpec, PegSpec, PegTip, ScenarioSpec, Section, TaskSpec};
 
 /// A cuboid piece: half extents and pose in the frame of its owner.
 #[derive(Clone, Copy, Debug)]
@@ -13,9 +13,15 @@ pub struct Piece {
     pub pose: Isometry3<f64>,
 }
 
-/// Hole radius (m).
+/// Hole radius (m); a rectangular hole's half sizes are [`hole_half_section`].
 pub fn hole_radius(peg: &PegSpec, hole: &HoleSpec) -> f64 {
     0.5 * (peg.diameter + hole.clearance)
+}
+
+/// The hole's half sizes across its axis (m), along the two axes of Σ_obj after the hole axis in
+/// cyclic order: the peg's half section plus half the clearance on each side.
+pub fn hole_half_section(peg: &PegSpec, hole: &HoleSpec) -> [f64; 2] {
+    peg.half_section().map(|h| h + 0.5 * hole.clearance)
 }
 
 /// The physical hole, built once from the scenario and used by the world, the events, the
@@ -28,8 +34,10 @@ pub struct Hole {
     pub axis_index: usize,
     /// The physical hole's unit axis in Σ_obj (opening direction).
     pub axis_obj: Vector3<f64>,
-    /// Radius (m).
+    /// Radius (m); a rectangular hole's smaller half side.
     pub radius: f64,
+    /// A rectangular hole (its section's roll about the axis is defined).
+    pub rectangular: bool,
     /// Depth (m).
     pub depth: f64,
 }
@@ -52,7 +60,11 @@ impl Hole {
             t_obj_hole,
             axis_index,
             axis_obj: t_obj_hole.rotation * Vector3::ith(axis_index, 1.0),
-            radius: hole_radius(&spec.peg, &spec.hole),
+            radius: {
+                let [a, b] = hole_half_section(&spec.peg, &spec.hole);
+                a.min(b)
+            },
+            rectangular: spec.peg.shape == Section::Rectangular,
             depth: spec.hole.depth,
         }
     }
@@ -83,20 +95,58 @@ fn wedge_frame(axis: usize, theta: f64) -> Rotation3<f64> {
     Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[radial, tangential, e]))
 }
 
-/// The block as cuboids in Σ_obj: `segments` wall wedges whose inner faces are the hole wall,
-/// a bottom plate, and (optionally) chamfer wedges tilted 45° at the mouth.
+/// One flat side of the hole wall: its frame (radial, tangential, axis), the distance of its face
+/// from the axis and the half width of its pieces along it.
+struct Side {
+    frame: Rotation3<f64>,
+    offset: f64,
+    half_width: f64,
+}
+
+/// The hole's wall faces: `segments` wedges of a round hole, or a rectangular hole's four sides
+/// (whose pieces run the block's full width and overlap in its corners).
+fn sides(peg: &PegSpec, hole: &HoleSpec, axis: usize, outer: f64) -> Vec<Side> {
+    match peg.shape {
+        Section::Round => {
+            let r = hole_radius(peg, hole);
+            let n = hole.segments as f64;
+            (0..hole.segments)
+                .map(|i| Side {
+                    frame: wedge_frame(axis, std::f64::consts::TAU * i as f64 / n),
+                    offset: r,
+                    half_width: outer * (std::f64::consts::PI / n).tan() * 1.02,
+                })
+                .collect()
+        }
+        Section::Rectangular => {
+            let [a, b] = hole_half_section(peg, hole);
+            [(0.0, a), (0.5, b), (1.0, a), (1.5, b)]
+                .into_iter()
+                .map(|(turns, offset)| Side {
+                    frame: wedge_frame(axis, std::f64::consts::PI * turns),
+                    offset,
+                    half_width: outer,
+                })
+                .collect()
+        }
+    }
+}
+
+/// The block as cuboids in Σ_obj: the wall pieces whose inner faces are the hole wall (a round
+/// hole's `segments` wedges, a rectangular hole's four sides), a bottom plate, and (optionally)
+/// chamfer slabs tilted 45° at the mouth.
 pub fn hole_pieces(peg: &PegSpec, hole: &HoleSpec, axis: usize) -> Vec<Piece> {
-    let r = hole_radius(peg, hole);
     let outer = 0.5 * hole.block_width;
-    let n = hole.segments as f64;
     let e = Vector3::ith(axis, 1.0);
     let mut pieces = Vec::new();
     let wall_depth = hole.depth - hole.chamfer;
-    let thickness = outer - r;
-    for i in 0..hole.segments {
-        let theta = std::f64::consts::TAU * i as f64 / n;
-        let frame = wedge_frame(axis, theta);
-        let half_width = outer * (std::f64::consts::PI / n).tan() * 1.02;
+    for Side {
+        frame,
+        offset: r,
+        half_width,
+    } in sides(peg, hole, axis, outer)
+    {
+        let thickness = outer - r;
         let centre = frame * Vector3::new(r + 0.5 * thickness, 0.0, 0.0)
             - e * (hole.chamfer + 0.5 * wall_depth);
         pieces.push(Piece {
@@ -107,8 +157,8 @@ pub fn hole_pieces(peg: &PegSpec, hole: &HoleSpec, axis: usize) -> Vec<Piece> {
             ),
         });
         if hole.chamfer > 0.0 {
-            // A 45° slab whose inner face runs from radius r + chamfer at the mouth to r at depth
-            // chamfer.
+            // A 45° slab whose inner face runs from r + chamfer off the axis at the mouth to r at
+            // depth chamfer.
             let c = hole.chamfer;
             let tilt = Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_4);
             let slab_frame = frame * tilt;
@@ -168,6 +218,12 @@ pub enum PegProfile {
         half_height: f64,
         edge_radius: f64,
     },
+    /// Cuboid of `half_extents` (outer sizes: x_T, y_T, the axis) whose edges are rounded by
+    /// `edge_radius`.
+    RoundCuboid {
+        half_extents: Vector3<f64>,
+        edge_radius: f64,
+    },
 }
 
 /// The peg in Σ_T: its tip at the origin, its axis along −z_T.
@@ -181,12 +237,16 @@ pub struct PegShape {
 /// The peg of `[peg]`.
 pub fn peg_shape(peg: &PegSpec) -> PegShape {
     let r = 0.5 * peg.diameter;
-    let profile = match peg.tip {
-        PegTip::Round => PegProfile::Capsule {
+    let profile = match (peg.shape, peg.tip) {
+        (Section::Rectangular, _) => PegProfile::RoundCuboid {
+            half_extents: Vector3::new(0.5 * peg.width, 0.5 * peg.height, 0.5 * peg.length),
+            edge_radius: peg.edge_radius,
+        },
+        (Section::Round, PegTip::Round) => PegProfile::Capsule {
             radius: r,
             half_height: 0.5 * peg.length - r,
         },
-        PegTip::Flat => PegProfile::RoundCylinder {
+        (Section::Round, PegTip::Flat) => PegProfile::RoundCylinder {
             radius: r,
             half_height: 0.5 * peg.length,
             edge_radius: peg.edge_radius,
@@ -222,6 +282,24 @@ impl TipState {
             lateral: (p.coords - e * along).norm(),
             tilt: z_tool.dot(&-e).clamp(-1.0, 1.0).acos(),
         }
+    }
+}
+
+/// The roll of the tool's section about the hole axis, rad in (−π/2, π/2]: the angle from the
+/// hole's first side axis (the axis of Σ_obj after the hole axis) to x_T projected across the
+/// axis, right-handed about the opening direction. `t_hole_tool` is Σ_T in the hole's frame.
+/// Half a turn maps a rectangle onto itself, hence the range.
+pub fn roll(t_hole_tool: &Isometry3<f64>, axis: usize) -> f64 {
+    let x = t_hole_tool.rotation * Vector3::x();
+    let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+    let a = x[v].atan2(x[u]);
+    let half = std::f64::consts::PI;
+    if a > 0.5 * half {
+        a - half
+    } else if a <= -0.5 * half {
+        a + half
+    } else {
+        a
     }
 }
 

@@ -253,6 +253,10 @@ pub struct TaskSpec {
     pub hole_position_error: [f64; 2],
     /// A tilt of the physical hole about the same two axes (about its mouth), rad.
     pub hole_orientation_error: [f64; 2],
+    /// Start roll of the peg about the hole axis, rad (right-handed about the opening direction):
+    /// what a rectangular peg's section is turned off its hole's at the start. The trajectory
+    /// turns it back over the stroke; a round peg ignores it.
+    pub misalignment_roll: f64,
 }
 
 impl Default for TaskSpec {
@@ -267,6 +271,7 @@ impl Default for TaskSpec {
             misalignment_tilt: [0.0, 0.0],
             hole_position_error: [0.0, 0.0],
             hole_orientation_error: [0.0, 0.0],
+            misalignment_roll: 0.0,
         }
     }
 }
@@ -292,8 +297,9 @@ pub struct PhysicsSpec {
     /// farther one only when twice the bodies' relative travel in a step would reach it
     /// (`physics::contacts`). ≥ `prediction_distance` keeps every contact (rapier's own rule).
     pub active_contact_distance: f64,
-    /// Natural frequency of contact softness, Hz.
-    pub contact_frequency_hz: f64,
+    /// Natural frequency of contact softness, Hz; without it, from the clearance
+    /// ([`PhysicsSpec::contact_frequency`]).
+    pub contact_frequency_hz: Option<f64>,
     /// Damping ratio of contact softness.
     pub contact_damping_ratio: f64,
     /// Joint speed above which the simulation counts as diverged, rad/s.
@@ -312,11 +318,28 @@ impl Default for PhysicsSpec {
             friction: 0.4,
             prediction_distance: 0.0005,
             active_contact_distance: 0.00005,
-            contact_frequency_hz: 240.0,
+            contact_frequency_hz: None,
             contact_damping_ratio: 1.0,
             max_joint_speed: 20.0,
             length_unit: 1000.0,
         }
+    }
+}
+
+/// The contact softness's natural frequency at 0.2 mm radial clearance (the shipped Ø 20 mm
+/// part's), Hz.
+pub const CONTACT_FREQUENCY_HZ: f64 = 240.0;
+
+impl PhysicsSpec {
+    /// The natural frequency of the contact softness, Hz: `contact_frequency_hz` if given, else
+    /// 240 Hz × √(0.2 mm / radial clearance) and at least 240 Hz. The soft contact's overlap
+    /// under a force goes as 1/f², so this keeps it the same share of a clearance below 0.2 mm
+    /// as at 0.2 mm (docs/physics.md, "Contacts at the board's tolerances").
+    pub fn contact_frequency(&self, hole: &HoleSpec) -> f64 {
+        self.contact_frequency_hz.unwrap_or_else(|| {
+            let radial = 0.5 * hole.clearance;
+            CONTACT_FREQUENCY_HZ * (0.0002 / radial).sqrt().max(1.0)
+        })
     }
 }
 
@@ -334,26 +357,68 @@ pub enum PegTip {
     Round,
 }
 
-/// `[peg]`: a round peg on arm B's flange, its tip at Σ_T, its axis along −z_T.
+/// The peg's cross-section; the hole follows it with `hole.clearance` between them.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Section {
+    /// A circle of `diameter`.
+    #[default]
+    Round,
+    /// A `width` × `height` rectangle, `width` along x_T and `height` along y_T; its hole's sides
+    /// run along the two axes of Σ_obj after the hole axis in cyclic order (hole along z: width
+    /// along x, height along y). Its edges are filleted by `edge_radius`; the hole's inner
+    /// corners are sharp.
+    Rectangular,
+}
+
+/// `[peg]`: a peg on arm B's flange, its tip at Σ_T, its axis along −z_T.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PegSpec {
-    /// Diameter, m.
+    /// `round` or `rectangular`.
+    pub shape: Section,
+    /// Diameter of a round peg, m.
     pub diameter: f64,
+    /// Width (along x_T) of a rectangular peg, m.
+    pub width: f64,
+    /// Height (along y_T) of a rectangular peg, m.
+    pub height: f64,
     /// Length, m.
     pub length: f64,
     /// Density, kg/m³ (steel).
     pub density: f64,
-    /// `flat` or `round`.
+    /// `flat` or `round` (round: only for a round peg).
     pub tip: PegTip,
-    /// Radius of the fillet on the flat tip's edge (and the base's), m.
+    /// Radius of the fillet on the flat tip's edge (and the base's; a rectangular peg's every
+    /// edge), m.
     pub edge_radius: f64,
+}
+
+impl PegSpec {
+    /// The section's half sizes across the axis, m: along x_T and y_T (a round peg: its radius
+    /// twice).
+    pub fn half_section(&self) -> [f64; 2] {
+        match self.shape {
+            Section::Round => [0.5 * self.diameter; 2],
+            Section::Rectangular => [0.5 * self.width, 0.5 * self.height],
+        }
+    }
+
+    /// The largest size across the axis, m: the diameter, or the rectangle's longer side (the
+    /// lever of Whitney's wedging depth μ·d).
+    pub fn across(&self) -> f64 {
+        let [a, b] = self.half_section();
+        2.0 * a.max(b)
+    }
 }
 
 impl Default for PegSpec {
     fn default() -> Self {
         Self {
+            shape: Section::Round,
             diameter: 0.020,
+            width: 0.0,
+            height: 0.0,
             length: 0.080,
             density: 7850.0,
             tip: PegTip::Flat,
@@ -362,12 +427,13 @@ impl Default for PegSpec {
     }
 }
 
-/// `[hole]`: a block with a round hole on arm A's flange; the hole opens towards +axis of Σ_obj
-/// at its origin and runs `depth` along −axis.
+/// `[hole]`: a block with a hole of the peg's section on arm A's flange; the hole opens towards
+/// +axis of Σ_obj at its origin and runs `depth` along −axis.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HoleSpec {
-    /// Diametral clearance (hole diameter − peg diameter), m.
+    /// Diametral clearance (hole diameter − peg diameter; a rectangular hole: each side − the
+    /// peg's), m: half of it on each side.
     pub clearance: f64,
     /// Depth of the hole, m.
     pub depth: f64,
@@ -375,9 +441,10 @@ pub struct HoleSpec {
     pub block_width: f64,
     /// Material under the bottom of the hole, m.
     pub bottom: f64,
-    /// Number of flat segments of the hole wall (a regular polygon inscribed-radius = hole radius).
+    /// Number of flat segments of a round hole's wall (a regular polygon inscribed-radius = hole
+    /// radius).
     pub segments: usize,
-    /// Width of a 45° chamfer at the mouth, m (0: none).
+    /// Width of a 45° chamfer at the mouth (on every side of a rectangular hole), m (0: none).
     pub chamfer: f64,
     /// Density, kg/m³ (aluminium).
     pub density: f64,
@@ -395,6 +462,20 @@ impl Default for HoleSpec {
             density: 2700.0,
         }
     }
+}
+
+/// `[part]`: `nist = "round_8"` fills `[peg]` and `[hole]` from the NIST task board's table
+/// (`scenario::parts`); a field given in `[peg]` or `[hole]` beside it wins, and the summary
+/// names it.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PartSpec {
+    /// The board's part, by name.
+    #[serde(default)]
+    pub nist: Option<crate::scenario::parts::NistPart>,
+    /// The `[peg]`/`[hole]` fields the file sets beside `nist` (filled at load).
+    #[serde(skip)]
+    pub overridden: Vec<String>,
 }
 
 /// A whole scenario file.
@@ -418,6 +499,9 @@ pub struct ScenarioSpec {
     pub task: TaskSpec,
     #[serde(default)]
     pub physics: PhysicsSpec,
+    /// `[part]`: a named part that fills `[peg]` and `[hole]`.
+    #[serde(default)]
+    pub part: PartSpec,
     #[serde(default)]
     pub peg: PegSpec,
     #[serde(default)]

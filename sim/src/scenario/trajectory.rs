@@ -1,9 +1,10 @@
 //! The relative trajectory of the tool in Σ_obj: hold at the start pose, then move along −axis of
-//! the hole to the final depth with a quintic (zero velocity and acceleration at both ends) timing.
+//! the hole to the final depth with a quintic (zero velocity and acceleration at both ends) timing,
+//! turning a rectangular peg's roll back to its hole's on the way.
 
 use cdsim_controller::Vector6;
 use cdsim_controller::controller::RelativeTarget;
-use nalgebra::{Isometry3, Translation3, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::scenario::tables::TaskSpec;
 
@@ -20,6 +21,8 @@ pub struct InsertionTrajectory {
     pub duration: f64,
     /// Length of the stroke (m).
     pub travel: f64,
+    /// The start's roll about the axis the stroke turns back (rad; 0: none).
+    pub roll: f64,
 }
 
 impl InsertionTrajectory {
@@ -32,7 +35,14 @@ impl InsertionTrajectory {
             t_start: task.hold,
             duration: task.insertion_time,
             travel: start.translation.vector.dot(&axis) + task.depth,
+            roll: 0.0,
         }
+    }
+
+    /// The same stroke turning the tool by `−roll` about the axis (about the tip) on the same
+    /// timing, so that a rectangular peg's section arrives square to its hole's.
+    pub fn unrolling(self, roll: f64) -> Self {
+        Self { roll, ..self }
     }
 
     /// Time at which the stroke ends.
@@ -51,9 +61,18 @@ impl InsertionTrajectory {
         };
         let offset = -self.axis * (self.travel * s);
         let v = -self.axis * (self.travel * ds);
+        if self.roll == 0.0 {
+            return RelativeTarget {
+                pose: Translation3::from(offset) * self.start,
+                twist: Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0),
+            };
+        }
+        let turn = UnitQuaternion::from_scaled_axis(-self.axis * (self.roll * s));
+        let w = -self.axis * (self.roll * ds);
+        let start = Isometry3::from_parts(self.start.translation, turn * self.start.rotation);
         RelativeTarget {
-            pose: Translation3::from(offset) * self.start,
-            twist: Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0),
+            pose: Translation3::from(offset) * start,
+            twist: Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z),
         }
     }
 }

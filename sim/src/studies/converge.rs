@@ -56,7 +56,7 @@ impl Knob {
             Knob::Substeps => s.physics.substeps = v as usize,
             Knob::PredictionDistance => s.physics.prediction_distance = v,
             Knob::ActiveContactDistance => s.physics.active_contact_distance = v,
-            Knob::ContactFrequency => s.physics.contact_frequency_hz = v,
+            Knob::ContactFrequency => s.physics.contact_frequency_hz = Some(v),
         })
     }
 }

@@ -136,6 +136,10 @@ pub struct PegGeometry {
     pub edge_radius: f64,
     /// "flat" (a cylinder) or "round" (a capsule).
     pub tip: &'static str,
+    /// A rectangular peg's half sizes along x and y of its frame (its radius is then the
+    /// first); absent for a round peg.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub half_section: Option<[f64; 2]>,
     #[serde(rename = "T_flange_peg")]
     pub t_flange_peg: Vec<Vec<f64>>,
 }
@@ -162,12 +166,18 @@ impl Geometry {
                 half_height,
                 edge_radius,
             } => (radius, half_height, edge_radius, "flat"),
+            PegProfile::RoundCuboid {
+                half_extents,
+                edge_radius,
+            } => (half_extents.x, half_extents.z, edge_radius, "flat"),
         };
         let peg = PegGeometry {
             radius,
             half_length,
             edge_radius,
             tip,
+            half_section: matches!(shape.profile, PegProfile::RoundCuboid { .. })
+                .then(|| s.peg.half_section()),
             t_flange_peg: homogeneous(&(cell.t_flange_tool * shape.t_tool_centre)),
         };
         let t_flange_obj = cell.t_flange_obj * scenario.hole().t_obj_hole;

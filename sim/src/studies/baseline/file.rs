@@ -143,14 +143,24 @@ pub struct BaselineFile {
     pub modes: BTreeMap<Entry, ModeBaseline>,
 }
 
-/// `assets/baselines/<name>.json` next to a scenario in `assets/scenarios/`.
+/// `assets/baselines/<name>.json` next to a scenario in `assets/scenarios/`; a scenario in a
+/// folder under it keeps that folder (`scenarios/nist/` → `baselines/nist/`).
 pub fn baseline_path(scenario_path: &Path, name: &str) -> PathBuf {
     let dir = scenario_path.parent().unwrap_or(Path::new("."));
-    let assets = match (dir.file_name(), dir.parent()) {
-        (Some(n), Some(up)) if n == "scenarios" => up.to_owned(),
-        _ => dir.join(".."),
-    };
-    assets.join("baselines").join(format!("{name}.json"))
+    let mut sub = Vec::new();
+    let mut at = dir;
+    while let (Some(n), Some(up)) = (at.file_name(), at.parent()) {
+        if n == "scenarios" {
+            let mut file = up.join("baselines");
+            file.extend(sub.iter().rev());
+            return file.join(format!("{name}.json"));
+        }
+        sub.push(n.to_owned());
+        at = up;
+    }
+    dir.join("..")
+        .join("baselines")
+        .join(format!("{name}.json"))
 }
 
 /// Why a baseline cannot be used, with the command that fixes it.

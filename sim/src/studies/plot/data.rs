@@ -25,7 +25,7 @@ pub fn axis_label(field: &str) -> (String, f64) {
     };
     let plain = |name: &str| (format!("{name}{}", axis(index)), 1.0);
     match base {
-        "hole.clearance" => mm("hole clearance (diametral)"),
+        "hole.clearance" | "clearance_m" => mm("hole clearance (diametral)"),
         "hole.depth" => mm("hole depth"),
         "hole.chamfer" => mm("hole chamfer"),
         "peg.diameter" => mm("peg diameter"),
@@ -121,10 +121,15 @@ pub fn data(t: &Table, path: &Path) -> Result<Data> {
             groups.push(g.clone());
         }
     }
+    // A sweep over named parts (`part.nist`, text) is read against each part's clearance.
+    let by_part = t.params.iter().any(|p| p == "part.nist")
+        && !t.params.iter().any(|p| p == "hole.clearance");
     let params = t
         .params
         .iter()
-        .filter_map(|p| col(p))
+        .map(String::as_str)
+        .chain(by_part.then_some("clearance_m"))
+        .filter_map(col)
         .filter(|&j| j != group_col)
         .filter_map(|j| {
             let v: Option<Vec<f64>> = t
@@ -271,5 +276,37 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(e.contains("`controller`"), "{e}");
+    }
+
+    #[test]
+    fn a_sweep_over_named_parts_is_read_against_their_clearance() {
+        let row = |part: &str, c: f64| {
+            vec![
+                Cell::Text("a".into()),
+                Cell::Text(part.into()),
+                Cell::Bool(true),
+                Cell::Number(1.0),
+                Cell::Number(c),
+            ]
+        };
+        let t = |params: &[&str]| Table {
+            columns: [
+                "variant",
+                "part.nist",
+                "success",
+                "peak_lateral_force_n",
+                "clearance_m",
+            ]
+            .map(String::from)
+            .to_vec(),
+            params: params.iter().map(|p| p.to_string()).collect(),
+            rows: vec![row("round_4", 0.000112), row("round_16", 0.000517)],
+        };
+        let d = data(&t(&["variant", "part.nist"]), Path::new("results")).unwrap();
+        let names: Vec<&str> = d.params.iter().map(|(p, _)| p.as_str()).collect();
+        assert_eq!(names, ["clearance_m"]);
+        // Without a part on the grid the summary's clearance is no axis.
+        let plain = data(&t(&["variant"]), Path::new("results")).unwrap();
+        assert!(plain.params.is_empty());
     }
 }
