@@ -5,8 +5,10 @@
 //! - `docs/results.md`: `cdsim compare assets/scenarios/hole_{x,y,z}.toml` (12 physics runs);
 //! - `README.md`, "Results at a glance": the same runs, e_K of three modes and two lateral peaks;
 //! - `docs/results.md`, "Robots": `cdsim compare` of the Panda, xArm7 and mixed cells;
+//! - `docs/results.md`, "NIST task board": `cdsim compare` of the 21 `nist/` scenarios (84 runs);
 //! - `docs/physics.md`: `cdsim converge assets/scenarios/hole_z.toml` (every column but the wall
-//!   time, which is the machine's).
+//!   time, which is the machine's), and, in "Contacts at the board's tolerances", the same on
+//!   `nist/round_4_z` with the lists it names.
 
 use std::path::Path;
 
@@ -161,6 +163,28 @@ fn the_robots_compare_table_of_results_is_the_command_s() {
 }
 
 #[test]
+fn the_nist_compare_table_of_results_is_the_command_s() {
+    let names: Vec<String> = ["x", "y", "z"]
+        .iter()
+        .flat_map(|a| {
+            cdsim::scenario::parts::NistPart::ALL
+                .iter()
+                .map(move |p| format!("nist/{}_{a}", p.name()))
+        })
+        .collect();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let (header, generated) = compare(&names);
+    let header = header.as_str();
+    let results = doc("docs/results.md");
+    let section = &results[results.find("## NIST task board").expect("a NIST section")..];
+    agree(&table_after(section, header), &generated, header, &[]).unwrap_or_else(|e| {
+        panic!(
+            "docs/results.md, \"NIST task board\": {e}; regenerate it with the `cdsim compare` it names"
+        )
+    });
+}
+
+#[test]
 fn the_convergence_table_of_physics_is_the_command_s() {
     let s = cdsim_suite::load("hole_z");
     let mut out = Vec::new();
@@ -178,6 +202,35 @@ fn the_convergence_table_of_physics_is_the_command_s() {
         panic!(
             "docs/physics.md, the `cdsim converge` table: {e}; regenerate it with \
                  `cdsim converge assets/scenarios/hole_z.toml`"
+        )
+    });
+}
+
+#[test]
+fn the_board_convergence_table_of_physics_is_the_command_s() {
+    use converge::Knob;
+    let s = cdsim_suite::load("nist/round_4_z");
+    let mut study = Study::default();
+    for (knob, values) in &mut study.axes {
+        match knob {
+            Knob::PredictionDistance => *values = vec![0.0002, 0.0005, 0.001, 0.002],
+            Knob::ContactFrequency => *values = vec![240.0, 453.6, 907.0, 1814.0],
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    let rows = converge::run(&s, &study, &mut out, None).unwrap();
+    let generated: Vec<String> = rows.iter().map(converge::Row::markdown).collect();
+    let header = converge::HEADER.lines().next().unwrap();
+    let wall = cells(header).len() - 1;
+    let physics = doc("docs/physics.md");
+    let section = &physics[physics
+        .find("## Contacts at the board's tolerances")
+        .expect("a section on the board's tolerances")..];
+    agree(&table_after(section, header), &generated, header, &[wall]).unwrap_or_else(|e| {
+        panic!(
+            "docs/physics.md, \"Contacts at the board's tolerances\": the `cdsim converge` table: \
+             {e}; regenerate it with the command it names"
         )
     });
 }

@@ -9,11 +9,13 @@ use cdsim_controller::controller::Mode;
 
 const CDS_CMS: Entry = Entry::Paper(Mode::CdsCms);
 
-fn check_scenario(name: &str) {
+/// `name` against its baseline in every mode; the fresh runs' summaries.
+fn check_scenario(name: &str) -> Vec<Summary> {
     let s = cdsim_suite::load(name);
     let file = baseline::baseline_path(&s.path, &s.spec().name);
     let base = baseline::load(&file, name).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(base.modes.len(), 3, "{name}: every mode has a baseline");
+    let mut runs = Vec::new();
     for (mode, entry) in &base.modes {
         let now = baseline::run_entry(&s, mode, &Default::default()).unwrap();
         let rows = baseline::compare(mode, entry, &now);
@@ -22,7 +24,9 @@ fn check_scenario(name: &str) {
             "{name}:\n{}",
             baseline::table(&rows)
         );
+        runs.push(now);
     }
+    runs
 }
 
 #[test]
@@ -55,10 +59,21 @@ fn xarm7_panda_hole_z_matches_its_baseline() {
     check_scenario("xarm7_panda_hole_z");
 }
 
-/// The NIST task board's parts (`assets/scenarios/nist/`), one test per hole axis.
+/// The NIST task board's parts (`assets/scenarios/nist/`), one test per hole axis; in every mode
+/// the soft contact's deepest overlap stays below the stated quarter of the radial clearance
+/// (docs/physics.md, "Contacts at the board's tolerances").
 fn check_nist(axis: &str) {
     for part in cdsim::scenario::parts::NistPart::ALL {
-        check_scenario(&format!("nist/{}_{axis}", part.name()));
+        let name = format!("nist/{}_{axis}", part.name());
+        for run in check_scenario(&name) {
+            let p = run.physics.unwrap();
+            assert!(
+                p.peak_penetration_share < 0.25,
+                "{name}: penetration {:.1} µm, {:.1} % of the radial clearance",
+                1e6 * p.peak_penetration_m,
+                100.0 * p.peak_penetration_share
+            );
+        }
     }
 }
 

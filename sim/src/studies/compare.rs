@@ -71,7 +71,7 @@ pub fn compare_modes(
     registry: &Registry,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let header = "| scenario | mode | e_K final | success | jammed | time to insert (s) | peak lateral force (N) | peak axial force (N) |\n|---|---|---|---|---|---|---|---|\n";
+    let header = "| scenario | mode | e_K final | success | jammed | time to insert (s) | peak lateral force (N) | peak axial force (N) | insertion work (mJ) |\n|---|---|---|---|---|---|---|---|---|\n";
     // Every scenario is checked before the first run or line.
     let scenarios: Vec<Scenario> = paths
         .iter()
@@ -123,7 +123,7 @@ pub fn compare_modes(
             }
             let p = r.physics.clone().unwrap_or_default();
             let row = format!(
-                "| {} | {label} | {:.1} % | {} | {} | {} | {:.2} | {:.2} |\n",
+                "| {} | {label} | {:.1} % | {} | {} | {} | {:.2} | {:.2} | {:.2} |\n",
                 scenario.spec().name,
                 100.0 * r.e_k_final,
                 if p.success { "yes" } else { "no" },
@@ -133,7 +133,8 @@ pub fn compare_modes(
                 )),
                 p.time_to_insert_s.map_or("—".into(), |t| format!("{t:.3}")),
                 p.peak_lateral_force_n,
-                p.peak_axial_force_n
+                p.peak_axial_force_n,
+                1e3 * p.insertion_work_j
             );
             out.write_all(row.as_bytes()).map_err(stdout_error)?;
         }
