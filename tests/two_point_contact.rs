@@ -163,6 +163,46 @@ fn ratios(ins: &Insertion) -> (Vec<f64>, Vec<f64>) {
     (r(true), r(false))
 }
 
+/// The checks of one tilted insertion against Whitney's line, `what` naming it in the messages:
+/// it jammed, the summary's `wedged` is Whitney's condition (a jam at l < μd, the peg `d`
+/// across), the sliding two-point load sits on the line, and, unwedged, the stalled load is on or
+/// beyond it. Whether it wedged.
+fn check_on_whitneys_line(ins: &Insertion, mu: f64, d: f64, what: &str) -> bool {
+    let (sliding, stalled) = ratios(ins);
+    let wedge = ins.jam_depth.is_some_and(|l| l < mu * d);
+    let beyond = stalled.iter().filter(|r| **r >= 0.9).count() as f64 / stalled.len().max(1) as f64;
+    eprintln!(
+        "{what}: jammed {} at {:.2} mm (μd {:.1} mm), {} sliding two-point ticks, m/line median {:.3}; {} stalled, {:.1} % at ≥ 0.9 of the line",
+        ins.jammed,
+        1e3 * ins.jam_depth.unwrap_or(f64::NAN),
+        1e3 * mu * d,
+        sliding.len(),
+        median(sliding.clone()),
+        stalled.len(),
+        100.0 * beyond
+    );
+    assert!(ins.jammed, "{what}: the tilted peg does not jam");
+    assert_eq!(ins.wedged, wedge, "{what}: the summary's `wedged`");
+    assert!(
+        sliding.len() >= 10,
+        "{what}: {} sliding ticks",
+        sliding.len()
+    );
+    let on_line = median(sliding);
+    assert!(
+        (on_line - 1.0).abs() < 0.15,
+        "{what}: sliding, the load is at {on_line:.3} of Whitney's line"
+    );
+    if !wedge {
+        assert!(
+            beyond > 0.98,
+            "{what}: jammed with l > μd, only {:.1} % of the stalled ticks are on or beyond the line",
+            100.0 * beyond
+        );
+    }
+    wedge
+}
+
 #[test]
 fn in_two_point_contact_the_load_sits_on_whitneys_line_while_sliding_and_beyond_it_when_jammed() {
     let mut wedges = 0;
@@ -175,52 +215,10 @@ fn in_two_point_contact_the_load_sits_on_whitneys_line_while_sliding_and_beyond_
         }
     }
     cases.extend([(0.4, 0.03, 0.0002), (0.4, 0.03, 0.0008)]);
-    {
-        for (mu, tilt, clearance) in cases {
-            let ins = insert(mu, mu, tilt, clearance);
-            let (sliding, stalled) = ratios(&ins);
-            let d = 0.02;
-            let wedge = ins.jam_depth.is_some_and(|l| l < mu * d);
-            let beyond =
-                stalled.iter().filter(|r| **r >= 0.9).count() as f64 / stalled.len() as f64;
-            eprintln!(
-                "μ {mu}, tilt {tilt}, clearance {:.1} mm: jammed {} at {:.2} mm (μd {:.0} mm), {} sliding two-point ticks, m/line median {:.3}; {} stalled, {:.1} % at ≥ 0.9 of the line",
-                1e3 * clearance,
-                ins.jammed,
-                1e3 * ins.jam_depth.unwrap_or(f64::NAN),
-                1e3 * mu * d,
-                sliding.len(),
-                median(sliding.clone()),
-                stalled.len(),
-                100.0 * beyond
-            );
-            assert!(
-                ins.jammed,
-                "μ {mu}, tilt {tilt}: the tilted peg does not jam"
-            );
-            assert_eq!(
-                ins.wedged, wedge,
-                "μ {mu}, tilt {tilt}: the summary's `wedged`"
-            );
-            assert!(
-                sliding.len() >= 10,
-                "μ {mu}, tilt {tilt}: {} sliding ticks",
-                sliding.len()
-            );
-            let on_line = median(sliding);
-            assert!(
-                (on_line - 1.0).abs() < 0.15,
-                "μ {mu}, tilt {tilt}: sliding, the load is at {on_line:.3} of Whitney's line"
-            );
-            wedges += usize::from(wedge);
-            if !wedge {
-                assert!(
-                    beyond > 0.98,
-                    "μ {mu}, tilt {tilt}: jammed with l > μd, only {:.1} % of the stalled ticks are on or beyond the line",
-                    100.0 * beyond
-                );
-            }
-        }
+    for (mu, tilt, clearance) in cases {
+        let ins = insert(mu, mu, tilt, clearance);
+        let what = format!("μ {mu}, tilt {tilt}, clearance {:.1} mm", 1e3 * clearance);
+        wedges += usize::from(check_on_whitneys_line(&ins, mu, 0.02, &what));
     }
     // Two stall below μd: μ 0.6 at 50 mrad (8.8 mm < 12 mm) and, at μ 0.4 and 30 mrad, the 0.2 mm
     // clearance (7.7 mm < 8 mm: a tighter hole reaches two-point contact shallower at a tilt,
@@ -237,40 +235,7 @@ fn at_the_boards_tolerances_the_two_point_load_sits_on_whitneys_line() {
     for base in ["nist/round_4_z", "nist/ket_12_z"] {
         let s = scenario_in(base, mu, None);
         let d = 2.0 * s.spec().peg.half_section()[0];
-        let ins = insert_in(&s, mu, 0.02);
-        let (sliding, stalled) = ratios(&ins);
-        let wedge = ins.jam_depth.is_some_and(|l| l < mu * d);
-        let beyond =
-            stalled.iter().filter(|r| **r >= 0.9).count() as f64 / stalled.len().max(1) as f64;
-        eprintln!(
-            "{base}: jammed {} at {:.2} mm (μd {:.1} mm), {} sliding two-point ticks, m/line median {:.3}; {} stalled, {:.1} % at ≥ 0.9 of the line",
-            ins.jammed,
-            1e3 * ins.jam_depth.unwrap_or(f64::NAN),
-            1e3 * mu * d,
-            sliding.len(),
-            median(sliding.clone()),
-            stalled.len(),
-            100.0 * beyond
-        );
-        assert!(ins.jammed, "{base}: the tilted peg does not jam");
-        assert_eq!(ins.wedged, wedge, "{base}: the summary's `wedged`");
-        assert!(
-            sliding.len() >= 10,
-            "{base}: {} sliding ticks",
-            sliding.len()
-        );
-        let on_line = median(sliding);
-        assert!(
-            (on_line - 1.0).abs() < 0.15,
-            "{base}: sliding, the load is at {on_line:.3} of Whitney's line"
-        );
-        if !wedge {
-            assert!(
-                beyond > 0.98,
-                "{base}: jammed with l > μd, only {:.1} % of the stalled ticks on or beyond the line",
-                100.0 * beyond
-            );
-        }
+        check_on_whitneys_line(&insert_in(&s, mu, 0.02), mu, d, base);
     }
 }
 
