@@ -157,25 +157,34 @@ fn chamfer_crossing_in(s: &Scenario) -> (f64, f64, usize) {
 /// axis, (sin α + μ cos α)/(cos α − μ sin α). The flat peg is used (its edge rides on the face; a
 /// hemispherical tip would touch the chamfer's rim instead); only ticks in which every contact
 /// point is on the chamfer count.
+/// Coulomb's axial / lateral ratio on a 45° face at friction `mu`.
+fn coulomb(mu: f64) -> f64 {
+    (1.0 + mu) / (1.0 - mu)
+}
+
+/// A chamfer crossing (`chamfer_crossing_in`'s sums) against Coulomb's ratio at `mu`, `what`
+/// naming it; the measured ratio.
+fn check_chamfer_ratio((axial, lateral, ticks): (f64, f64, usize), mu: f64, what: &str) -> f64 {
+    let ratio = axial / lateral;
+    eprintln!(
+        "{what}: on the chamfer for {ticks} ticks, axial/lateral = {ratio:.4} (Coulomb: {:.4})",
+        coulomb(mu)
+    );
+    assert!(ticks >= 20, "{what}: only {ticks} ticks on the chamfer");
+    assert!(
+        (ratio - coulomb(mu)).abs() < 0.1 * coulomb(mu),
+        "{what}: axial/lateral {ratio:.4}, Coulomb {:.4}",
+        coulomb(mu)
+    );
+    ratio
+}
+
 #[test]
 fn crossing_the_45_degree_chamfer_the_force_ratio_is_coulombs() {
-    let coulomb = |mu: f64| (1.0 + mu) / (1.0 - mu);
-    let mut ratios = Vec::new();
-    for mu in [0.2, 0.4] {
-        let (axial, lateral, ticks) = chamfer_crossing(mu);
-        let ratio = axial / lateral;
-        eprintln!(
-            "μ {mu}: on the chamfer for {ticks} ticks, axial/lateral = {ratio:.4} (Coulomb: {:.4})",
-            coulomb(mu)
-        );
-        assert!(ticks >= 20, "μ {mu}: only {ticks} ticks on the chamfer");
-        assert!(
-            (ratio - coulomb(mu)).abs() < 0.1 * coulomb(mu),
-            "μ {mu}: axial/lateral {ratio:.4}, Coulomb {:.4}",
-            coulomb(mu)
-        );
-        ratios.push(ratio);
-    }
+    let ratios: Vec<f64> = [0.2, 0.4]
+        .into_iter()
+        .map(|mu| check_chamfer_ratio(chamfer_crossing(mu), mu, &format!("μ {mu}")))
+        .collect();
     // A model with μ off by 2× (0.2 for 0.4) is outside the band.
     assert!((ratios[0] - coulomb(0.4)).abs() > 0.1 * coulomb(0.4));
 }
@@ -187,7 +196,6 @@ fn crossing_the_45_degree_chamfer_the_force_ratio_is_coulombs() {
 /// the same runs fail (the last assertion).
 #[test]
 fn at_the_boards_tolerances_friction_and_the_chamfer_ratio_are_coulombs() {
-    let coulomb = |mu: f64| (1.0 + mu) / (1.0 - mu);
     let mu = 0.4;
     for base in ["nist/round_4_z", "nist/ket_12_z"] {
         let (friction, normal, ticks) = slide_in(&cell_in(base, mu, PegTip::Flat, 0.001));
@@ -205,17 +213,7 @@ fn at_the_boards_tolerances_friction_and_the_chamfer_ratio_are_coulombs() {
             (ratio - 2.0 * mu).abs() > 0.5 * mu,
             "{base}: the check cannot tell μ from 2μ"
         );
-        let (axial, lateral, ticks) = chamfer_crossing_in(&cell_in(base, mu, PegTip::Flat, 0.0015));
-        let ratio = axial / lateral;
-        eprintln!(
-            "{base}: on the chamfer for {ticks} ticks, axial/lateral = {ratio:.4} (Coulomb: {:.4})",
-            coulomb(mu)
-        );
-        assert!(ticks >= 20, "{base}: only {ticks} ticks on the chamfer");
-        assert!(
-            (ratio - coulomb(mu)).abs() < 0.1 * coulomb(mu),
-            "{base}: axial/lateral {ratio:.4}, Coulomb {:.4}",
-            coulomb(mu)
-        );
+        let crossing = chamfer_crossing_in(&cell_in(base, mu, PegTip::Flat, 0.0015));
+        check_chamfer_ratio(crossing, mu, base);
     }
 }
