@@ -47,5 +47,34 @@ fn tick(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, tick);
+/// The tick as the run loop sees it: one controller ticked along the task's trajectory, each
+/// tick measuring the joints where the last command put them (the kinematic plant), warm in the
+/// cache; started again from its start state at the trajectory's end. `controller_tick` above
+/// starts every tick from a fresh copy, whose cold heap buffers cost it about as much again.
+fn tick_in_loop(c: &mut Criterion) {
+    let mode = Mode::CdsCms;
+    let s = cdsim_suite::load("hole_z");
+    let run = Run::new(&s, Some(mode)).unwrap();
+    let start = PaperController::new(&s, Some(mode)).unwrap().cds().clone();
+    c.bench_function(&format!("controller_tick_in_loop/{}", mode.name()), |b| {
+        let (mut controller, mut q, mut k) = (start.clone(), *start.q_ref(), 0u64);
+        b.iter(|| {
+            if k == run.steps {
+                (controller, q, k) = (start.clone(), *start.q_ref(), 0);
+            }
+            let input = ControlInput {
+                q_measured: q,
+                object_position: run.object_position,
+                relative: run.trajectory.sample(k as f64 * run.dt()),
+                k_desired: run.k_desired,
+                k_desired_rate: Matrix6::zeros(),
+            };
+            let out = controller.tick(&input).unwrap();
+            (q, k) = (out.q_cmd, k + 1);
+            out
+        })
+    });
+}
+
+criterion_group!(benches, tick, tick_in_loop);
 criterion_main!(benches);

@@ -40,7 +40,7 @@ fn cell_in(base: &str, mu: f64, tip: PegTip, error: f64) -> Scenario {
 }
 
 /// Runs `s` in the physics with fixed joint stiffness, every tick shown to `observe`.
-fn run(s: &Scenario, observe: &mut dyn Observer) {
+fn run(s: &Scenario, observe: &mut (dyn Observer + Send)) {
     cdsim_suite::run_physics(s, Mode::Fixed, observe);
 }
 

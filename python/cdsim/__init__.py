@@ -48,6 +48,8 @@ from .types import Command, Mode, Observation, Plant, Summary
 __all__ = [
     "run",
     "Sim",
+    "SimBatch",
+    "VecEnv",
     "PaperController",
     "scenario_path",
     "scenarios",
@@ -393,6 +395,130 @@ class Sim:
             self.close()
 
 
+class SimBatch:
+    """``n`` runs of a scenario stepped together, a control tick at a time, on Rust threads with
+    the GIL released: :class:`Sim` for many runs in one call. ``reset() -> obs``,
+    ``step(commands) -> obs``, ``summary(i)``.
+
+    ``obs`` is :class:`Sim`'s with a leading axis of ``n`` on every entry (``t`` and the flags
+    ``(n,)``, ``q`` ``(n, 14)``, ``T_world_obj`` ``(n, 4, 4)``; ``wrench`` NaN on the kinematic
+    plant), views of one array; ``done`` is true for a run that has ended, ``stopped`` for one
+    that ended early (``summary(i)["stop"]`` says why; the other runs go on). ``commands``: the
+    command dict with a leading axis of ``n`` (``q_cmd``, ``k_joint``; optional ``qdot_cmd``,
+    ``damping``, ``tau_ff``). ``overrides`` apply to every run; ``reset(overrides=[…])`` gives
+    each run its own on top. Runs share nothing: run i's numbers are a single :class:`Sim`'s,
+    bit for bit, whatever ``n`` and ``threads`` (default: one per run, at most one per core).
+    ``record`` records each run (``stem.i.rrd`` beside it for ``n > 1``).
+    """
+
+    def __init__(
+        self,
+        scenario_path: Path,
+        n: int,
+        *,
+        plant: Plant = "physics",
+        overrides: Optional[Mapping[str, Any]] = None,
+        threads: Optional[int] = None,
+        record: Optional[Path] = None,
+    ) -> None:
+        self._b = _native.Batch(
+            fspath(scenario_path),
+            int(n),
+            plant=plant,
+            overrides=_overrides(overrides),
+            threads=threads,
+            record=_path(record),
+        )
+        self.n = int(n)
+        self.scenario_path = fspath(scenario_path)
+        self._done = np.zeros(self.n, dtype=bool)
+        self._stopped = np.zeros(self.n, dtype=bool)
+
+    @property
+    def dt(self) -> float:
+        """The control period (s)."""
+        return self._b.dt
+
+    @property
+    def duration(self) -> float:
+        """The scenario's duration (s)."""
+        return self._b.duration
+
+    @property
+    def threads(self) -> int:
+        """Threads the runs are stepped on."""
+        return self._b.threads
+
+    def _view(self, raw: bytes) -> dict:
+        v = np.frombuffer(raw, dtype=np.float64).reshape(self.n, _native.OBS_LEN)
+        obs: dict = {}
+        for name, sl in _OBS.items():
+            obs[name] = v[:, sl.start] if sl.stop - sl.start == 1 else v[:, sl]
+        for name in _OBS_FLAGS:
+            obs[name] = obs[name] != 0.0
+        for name in _OBS_POSES:
+            obs[name] = obs[name].reshape(self.n, 4, 4)
+        obs["done"] = self._done.copy()
+        obs["stopped"] = self._stopped.copy()
+        return obs
+
+    def reset(self, index: Optional[Any] = None, overrides: Optional[list] = None) -> dict:
+        """Starts runs ``index`` (all when ``None``) again, each with its ``overrides`` (a list of
+        dicts or ``None``, one per run reset); every run's observation."""
+        idx = list(range(self.n)) if index is None else [int(i) for i in np.atleast_1d(index)]
+        per = None if overrides is None else [_overrides(o) for o in overrides]
+        raw = self._b.reset(idx, per)
+        self._done[idx] = False
+        self._stopped[idx] = False
+        return self._view(raw)
+
+    def step(self, commands: Mapping[str, Any], active: Optional[Any] = None) -> dict:
+        """One control tick of every run with ``active[i]`` (all when ``None``; a run that has
+        ended is not stepped), each with its row of ``commands``."""
+        raw, status = self._b.step(_pack_commands(commands, self.n), None if active is None else [bool(a) for a in active])
+        status = np.frombuffer(bytes(status), dtype=np.uint8)
+        self._done |= (status == 1) | (status == 2)
+        self._stopped |= status == 2
+        return self._view(raw)
+
+    def summary(self, i: int) -> Summary:
+        """Run ``i``'s summary, once it has ended (or is closed)."""
+        return json.loads(self._b.summary(int(i)))
+
+    def close(self) -> None:
+        """Ends every run that is going at this tick, keeping its summary and recording."""
+        self._b.close()
+        self._done[:] = True
+
+    def __enter__(self) -> "SimBatch":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def _pack_commands(commands: Mapping[str, Any], n: int) -> bytes:
+    """``n`` commands (a dict of ``(n, 14)`` arrays) packed row after row."""
+    if not isinstance(commands, Mapping):
+        raise CommandError(f"commands: a dict of (n, {JOINTS}) arrays, got {type(commands).__name__}")
+    unknown = set(commands) - set(_CMD_VECTORS)
+    if unknown:
+        raise CommandError(f"commands: unknown key(s) {sorted(unknown)}")
+    buf = np.zeros((n, _native.CMD_LEN))
+    for key in _CMD_VECTORS:
+        x = commands.get(key)
+        if x is None:
+            if key in _CMD_OPTIONAL:
+                continue
+            raise CommandError(f"commands[{key!r}] is missing: give ({n}, {JOINTS}) values")
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (n, JOINTS):
+            raise CommandError(f"commands[{key!r}]: shape {x.shape}, expected ({n}, {JOINTS})")
+        buf[:, _CMD[key]] = x
+    buf[:, _HAS_DAMPING] = 0.0 if commands.get("damping") is None else 1.0
+    return buf.tobytes()
+
+
 class PaperController:
     """Ajoudani et al.'s CDS/CMS controller on the scenario's task (``mode``: ``"cds_cms"``,
     ``"cms_only"`` or ``"fixed"``; ``None``: the scenario's), for a loop written in Python.
@@ -504,7 +630,21 @@ def _register_env() -> None:
     except ModuleNotFoundError:
         return
     if "cdsim/PegInHole-v0" not in gymnasium.registry:
-        gymnasium.register(id="cdsim/PegInHole-v0", entry_point="cdsim.gym:PegInHoleEnv")
+        gymnasium.register(
+            id="cdsim/PegInHole-v0",
+            entry_point="cdsim.gym:PegInHoleEnv",
+            vector_entry_point="cdsim.gym:PegInHoleVecEnv",
+        )
+
+
+def __getattr__(name: str) -> Any:
+    """``cdsim.VecEnv``: :class:`cdsim.gym.PegInHoleVecEnv`, loaded (with Gymnasium, the
+    ``[gym]`` extra) when first asked for."""
+    if name == "VecEnv":
+        from .gym import PegInHoleVecEnv
+
+        return PegInHoleVecEnv
+    raise AttributeError(f"module 'cdsim' has no attribute {name!r}")
 
 
 _register_env()

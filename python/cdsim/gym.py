@@ -1,24 +1,30 @@
-"""A Gymnasium environment of the peg-in-hole cell: ``cdsim/PegInHole-v0``, registered by
-``import cdsim`` when Gymnasium is installed (the ``[gym]`` extra). Without ``scenario=`` it runs
-the shipped hole_z, from any folder.
+"""Gymnasium environments of the peg-in-hole cell: ``cdsim/PegInHole-v0``, registered by
+``import cdsim`` when Gymnasium is installed (the ``[gym]`` extra), and its vector form
+:class:`PegInHoleVecEnv` (``cdsim.VecEnv``): N cells stepped together on Rust threads. Without
+``scenario=`` they run the shipped hole_z, from any folder.
 
 >>> import gymnasium as gym, cdsim                                         # doctest: +SKIP
 >>> env = gym.make("cdsim/PegInHole-v0")                                  # doctest: +SKIP
+>>> envs = cdsim.VecEnv(8)                                                # doctest: +SKIP
+>>> envs = gym.make_vec("cdsim/PegInHole-v0", 8, vectorization_mode="vector_entry_point")  # doctest: +SKIP
 """
 
 from __future__ import annotations
 
+import json
 from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import CommandError, PaperController, ScenarioError, Sim, StateError, _extra, scenario_path
+from . import RunStopped, ScenarioError, StateError, _extra, _native, _overrides, _path, scenario_path
 from .types import Summary
 
 gymnasium = _extra("gymnasium", "gym", "gym")
 from gymnasium import spaces  # noqa: E402
+from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
+from gymnasium.vector.utils import batch_space  # noqa: E402
 
-__all__ = ["PegInHoleEnv"]
+__all__ = ["PegInHoleEnv", "PegInHoleVecEnv"]
 
 #: Insertion metrics of the run's summary that ``info["metrics"]`` carries at an episode's end
 #: (each a key of :class:`cdsim.types.Summary`, checked here at import and read strictly).
@@ -39,6 +45,125 @@ METRICS = (
 _unknown = set(METRICS) - set(Summary.__required_keys__) - set(Summary.__optional_keys__)
 if _unknown:
     raise ImportError(f"cdsim.gym: METRICS names keys no summary has: {sorted(_unknown)}")
+
+_OBS = {name: slice(start, start + n) for name, start, n in _native.OBS_LAYOUT}
+_INFO_FLOATS = ("t", "depth", "lateral", "tilt", "force_axial", "force_lateral")
+_INFO_FLAGS = ("inserted", "jammed")
+
+
+class _Cells:
+    """N environments' native side (``_native.EnvBatch``) and what the Python side adds: each
+    environment's generator of hole position errors, its episode's end, the spaces."""
+
+    def __init__(
+        self,
+        n: int,
+        scenario: Optional[str],
+        *,
+        action: str = "impedance",
+        control_period: float = 0.01,
+        hole_position_error: Sequence[Tuple[float, float]] = ((-0.001, 0.001), (-0.001, 0.001)),
+        max_step: float = 0.001,
+        max_offset: float = 0.005,
+        stiffness_range: Tuple[float, float] = (100.0, 5000.0),
+        max_joint_step: float = 0.01,
+        joint_stiffness_range: Tuple[float, float] = (10.0, 2000.0),
+        force_limit: float = 20.0,
+        progress_weight: float = 10.0,
+        force_weight: float = 1.0,
+        success_bonus: float = 10.0,
+        overrides: Optional[dict] = None,
+        record: Optional[str] = None,
+        threads: Optional[int] = None,
+    ) -> None:
+        if scenario is None:
+            scenario = scenario_path("hole_z")
+        self.scenario = str(scenario)
+        self.action_kind = action
+        self.overrides = dict(overrides or {})
+        self.hole_position_error = np.asarray(hole_position_error, dtype=np.float64)
+        if self.hole_position_error.shape != (2, 2):
+            raise ScenarioError("hole_position_error: ((low, high), (low, high)) in m, one per axis across the hole")
+        params = {
+            "action": action,
+            "control_period": float(control_period),
+            "max_step": float(max_step),
+            "max_offset": float(max_offset),
+            "stiffness_range": [float(v) for v in stiffness_range],
+            "max_joint_step": float(max_joint_step),
+            "joint_stiffness_range": [float(v) for v in joint_stiffness_range],
+            "force_limit": float(force_limit),
+            "progress_weight": float(progress_weight),
+            "force_weight": float(force_weight),
+            "success_bonus": float(success_bonus),
+        }
+        #: The parameters as given, by keyword (``stiffness_range``, ``success_bonus``, …).
+        self.params = {k: tuple(v) if isinstance(v, list) else v for k, v in params.items() if k != "action"}
+        self.native = _native.EnvBatch(
+            self.scenario,
+            n,
+            json.dumps(params),
+            overrides=_overrides(self.overrides),
+            threads=threads,
+            record=_path(record),
+        )
+        self.n = n
+        self.ticks = self.native.ticks
+        self.duration = self.native.duration
+        self.hole_axis = self.native.hole_axis
+        self.hole_depth = self.native.hole_depth
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.native.action_len,), dtype=np.float32)
+        self.observation_space = spaces.Box(-10.0, 10.0, shape=(self.native.feature_len,), dtype=np.float32)
+        self.ended = np.zeros(n, dtype=bool)
+        self._every = np.ones(n, dtype=bool)
+        self._every.flags.writeable = False
+
+    def _arrays(self, features: bytes, obs: bytes) -> Tuple[np.ndarray, np.ndarray]:
+        f = np.frombuffer(features, dtype=np.float32).reshape(self.n, -1)
+        o = np.frombuffer(obs, dtype=np.float64).reshape(self.n, -1)
+        return f, o
+
+    def reset(self, index: Sequence[int], generators: Sequence[np.random.Generator]) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Starts environments ``index``, each drawing its hole position error from its
+        generator; the features, observations and the errors drawn."""
+        lo, hi = self.hole_position_error[:, 0], self.hole_position_error[:, 1]
+        errors = np.array([g.uniform(lo, hi) for g in generators]).reshape(len(index), 2)
+        f, o = self._arrays(*self.native.reset(list(index), [[float(a), float(b)] for a, b in errors]))
+        self.ended[list(index)] = False
+        return f, o, errors
+
+    def step(self, actions: np.ndarray, active: np.ndarray):
+        actions = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.n, -1)
+        if actions.shape[1] != self.action_space.shape[0]:
+            raise ValueError(f"actions: {actions.shape[1]} per environment, expected {self.action_space.shape[0]}")
+        f, o, reward, term, trunc, stopped = self.native.step(actions.tobytes(), np.asarray(active, dtype=bool).tolist())
+        f, o = self._arrays(f, o)
+        term, trunc = np.array(term, dtype=bool), np.array(trunc, dtype=bool)
+        for i in np.flatnonzero(stopped) if any(stopped) else ():
+            summary = json.loads(self.native.summary(int(i)))
+            raise RunStopped(f"environment {i}: the run stopped early: {summary['stop']}", summary)
+        self.ended |= term | trunc
+        return f, o, np.array(reward, dtype=np.float64), term, trunc
+
+    def info(self, o: np.ndarray, i: int) -> dict:
+        row = o[i]
+        info: dict = {k: float(row[_OBS[k].start]) for k in _INFO_FLOATS}
+        info.update({k: bool(row[_OBS[k].start] != 0.0) for k in _INFO_FLAGS})
+        return info
+
+    def infos(self, o: np.ndarray) -> dict:
+        """:meth:`info` of every environment as ``SyncVectorEnv`` batches it: an array per key,
+        with its ``_key`` mask (all true; one read-only array shared by the keys)."""
+        out: dict = {}
+        for k in _INFO_FLOATS:
+            out[k], out["_" + k] = o[:, _OBS[k].start].copy(), self._every
+        for k in _INFO_FLAGS:
+            out[k], out["_" + k] = o[:, _OBS[k].start] != 0.0, self._every
+        return out
+
+    def metrics(self, i: int) -> dict:
+        summary = json.loads(self.native.summary(i))
+        return {k: summary[k] for k in METRICS}
 
 
 class PegInHoleEnv(gymnasium.Env):
@@ -85,170 +210,125 @@ class PegInHoleEnv(gymnasium.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(
-        self,
-        scenario: Optional[str] = None,
-        *,
-        action: str = "impedance",
-        control_period: float = 0.01,
-        hole_position_error: Sequence[Tuple[float, float]] = ((-0.001, 0.001), (-0.001, 0.001)),
-        max_step: float = 0.001,
-        max_offset: float = 0.005,
-        stiffness_range: Tuple[float, float] = (100.0, 5000.0),
-        max_joint_step: float = 0.01,
-        joint_stiffness_range: Tuple[float, float] = (10.0, 2000.0),
-        force_limit: float = 20.0,
-        progress_weight: float = 10.0,
-        force_weight: float = 1.0,
-        success_bonus: float = 10.0,
-        overrides: Optional[dict] = None,
-        record: Optional[str] = None,
-    ) -> None:
-        if scenario is None:
-            scenario = scenario_path("hole_z")
-        if action not in ("impedance", "joint"):
-            raise ScenarioError(f"action={action!r}: 'impedance' or 'joint'")
-        self.scenario = str(scenario)
-        self.action_kind = action
-        self.overrides = dict(overrides or {})
-        self.record = record
-        self.hole_position_error = np.asarray(hole_position_error, dtype=np.float64)
-        if self.hole_position_error.shape != (2, 2):
-            raise ScenarioError("hole_position_error: ((low, high), (low, high)) in m, one per axis across the hole")
-        probe = Sim(self.scenario, overrides=self.overrides)
-        self.dt = probe.dt
-        ticks = control_period / self.dt
-        if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
-            raise ScenarioError(f"control_period={control_period}: a whole number of {self.dt} s ticks")
-        self.ticks = int(round(ticks))
-        self.duration = probe.duration
-        self.hole_axis = probe.hole_axis
-        self.hole_depth = probe.hole_depth
-        probe.close()
-        self.max_step = max_step
-        self.max_offset = max_offset
-        self.stiffness_range = stiffness_range
-        self.max_joint_step = max_joint_step
-        self.joint_stiffness_range = joint_stiffness_range
-        self.force_limit = force_limit
-        self.progress_weight = progress_weight
-        self.force_weight = force_weight
-        self.success_bonus = success_bonus
-        # Σ_obj axes: along (into the hole: −axis), then the two across in order.
-        axes = [self.hole_axis] + [a for a in range(3) if a != self.hole_axis]
-        self._basis = np.zeros((3, 3))
-        self._basis[axes[0], 0] = -1.0
-        self._basis[axes[1], 1] = 1.0
-        self._basis[axes[2], 2] = 1.0
-        n = 6 if action == "impedance" else 28
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
-        m = 12 + (6 if action == "impedance" else 28)
-        self.observation_space = spaces.Box(-10.0, 10.0, shape=(m,), dtype=np.float32)
-        self._sim: Optional[Sim] = None
-
-    @staticmethod
-    def _log_scale(u: np.ndarray, lo: float, hi: float) -> np.ndarray:
-        return lo * (hi / lo) ** ((np.clip(u, -1.0, 1.0) + 1.0) / 2.0)
-
-    def _features(self, obs: dict) -> np.ndarray:
-        w = obs["wrench"]
-        f = np.zeros(6) if w is None else np.asarray(w)
-        base = [
-            obs["depth"] / self.hole_depth,
-            obs["lateral"] / 0.005,
-            obs["tilt"] / 0.05,
-            obs["force_axial"] / self.force_limit,
-            obs["force_lateral"] / self.force_limit,
-            *(f[:3] / self.force_limit),
-            *(f[3:] / 2.0),
-            obs["t"] / self.duration,
-        ]
-        if self.action_kind == "impedance":
-            extra = [*(self._offset / self.max_offset), *np.log(self._k / 1000.0)]
-        else:
-            extra = [*(obs["q"] / np.pi), *np.log(self._k_joint / 100.0)]
-        return np.clip(np.asarray(base + extra, dtype=np.float32), -10.0, 10.0)
-
-    def _info(self, obs: dict) -> dict:
-        return {
-            key: obs[key]
-            for key in ("t", "depth", "lateral", "tilt", "force_axial", "force_lateral", "inserted", "jammed")
-        }
+    def __init__(self, scenario: Optional[str] = None, **kwargs: Any) -> None:
+        self._cells = _Cells(1, scenario, threads=1, **kwargs)
+        c = self._cells
+        self.scenario, self.action_kind, self.overrides = c.scenario, c.action_kind, c.overrides
+        self.ticks, self.duration, self.hole_axis, self.hole_depth = c.ticks, c.duration, c.hole_axis, c.hole_depth
+        self.action_space, self.observation_space = c.action_space, c.observation_space
+        self.hole_position_error = c.hole_position_error
+        for k, v in c.params.items():
+            setattr(self, k, v)
+        self._started = False
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
-        if self._sim is not None:
-            self._sim.close()
-        lo, hi = self.hole_position_error[:, 0], self.hole_position_error[:, 1]
-        error = self.np_random.uniform(lo, hi)
-        overrides = dict(self.overrides)
-        overrides["task.hole_position_error"] = [float(error[0]), float(error[1])]
-        self._sim = Sim(self.scenario, overrides=overrides, record=self.record)
-        self._controller = PaperController(self.scenario, overrides=overrides)
-        self._obs = self._sim.reset()
-        self._offset = np.zeros(3)
-        k = self._controller.k_desired
-        self._k = np.array([k[i, i] for i in np.argmax(np.abs(self._basis), axis=0)])
-        self._q_cmd = np.array(self._obs["q"])
-        if self.action_kind == "joint":
-            # The start's joint stiffness, as the paper's controller would command it first.
-            start = PaperController(self.scenario, overrides=overrides).tick(self._obs)
-            self._k_joint = np.array(start["k_joint"])
-        self._depth = self._obs["depth"]
-        self._ended = False
-        info = self._info(self._obs)
-        info["hole_position_error"] = error
-        return self._features(self._obs), info
-
-    def _command(self, action: np.ndarray) -> Optional[dict]:
-        """The joint command of the env step (``None``: the paper's controller each tick)."""
-        if self.action_kind == "impedance":
-            self._offset = np.clip(self._offset + self.max_step * action[:3], -self.max_offset, self.max_offset)
-            self._controller.set_target_offset(self._basis @ self._offset)
-            self._k = self._log_scale(action[3:], *self.stiffness_range)
-            k_obj = np.abs(self._basis) @ self._k
-            self._controller.set_translational_stiffness(k_obj)
-            return None
-        self._q_cmd = self._q_cmd + self.max_joint_step * action[:14]
-        self._k_joint = self._log_scale(action[14:], *self.joint_stiffness_range)
-        return {"q_cmd": self._q_cmd, "k_joint": self._k_joint}
+        f, o, errors = self._cells.reset([0], [self.np_random])
+        self._started = True
+        info = self._cells.info(o, 0)
+        info["hole_position_error"] = errors[0]
+        return f[0].copy(), info
 
     def step(self, action):
-        if self._sim is None or self._ended:
+        if not self._started or self._cells.ended[0]:
             raise StateError("call reset() first: the episode has ended")
-        action = np.asarray(action, dtype=np.float64).reshape(-1)
-        if action.shape != self.action_space.shape:
-            raise CommandError(f"action: shape {action.shape}, expected {self.action_space.shape}")
-        if not np.all(np.isfinite(action)):
-            raise CommandError(f"action: not finite: {action}")
-        command = self._command(action)
-        obs = self._obs
-        for _ in range(self.ticks):
-            obs = self._sim.step(command if command is not None else self._controller.tick(obs))
-            if obs["done"] or obs["inserted"] or obs["jammed"]:
-                break
-        self._obs = obs
-        force = float(np.hypot(obs["force_axial"], obs["force_lateral"]))
-        reward = self.progress_weight * (obs["depth"] - self._depth) / self.hole_depth
-        reward -= self.force_weight * max(0.0, force - self.force_limit) / self.force_limit
-        self._depth = obs["depth"]
-        terminated = bool(obs["inserted"] or obs["jammed"])
-        if obs["inserted"]:
-            reward += self.success_bonus
-        truncated = bool(obs["done"]) and not terminated
-        info = self._info(obs)
-        if terminated or truncated:
-            self._ended = True
-            self._sim.close()
-            summary = self._sim.summary()
-            info["metrics"] = {k: summary[k] for k in METRICS}  # type: ignore[literal-required]
-        return self._features(obs), float(reward), terminated, truncated, info
+        action = np.asarray(action, dtype=np.float64).reshape(1, -1)
+        if action.shape[1:] != self.action_space.shape:
+            from . import CommandError
+
+            raise CommandError(f"action: shape {action.shape[1:]}, expected {self.action_space.shape}")
+        f, o, reward, term, trunc = self._cells.step(action, np.ones(1, dtype=bool))
+        info = self._cells.info(o, 0)
+        if term[0] or trunc[0]:
+            info["metrics"] = self._cells.metrics(0)
+        return f[0].copy(), float(reward[0]), bool(term[0]), bool(trunc[0]), info
 
     def close(self):
-        if self._sim is not None:
-            self._sim.close()
-            self._sim = None
+        self._cells.native.close()
+        self._started = False
+
+
+class PegInHoleVecEnv(VectorEnv):
+    """``num_envs`` :class:`PegInHoleEnv` cells stepped together (``cdsim.VecEnv``), with
+    Gymnasium's vector API: ``reset(seed=s)`` seeds environment i with ``s + i``, ``step`` takes
+    a ``(num_envs, …)`` action array and returns batched features, rewards, ``terminated`` and
+    ``truncated``, and ``info`` as ``SyncVectorEnv`` gives it (each key with its ``_key`` mask).
+    Autoreset is Gymnasium's default, ``NEXT_STEP``: the step after an episode ends resets that
+    environment (its action ignored, reward 0). Each step runs every environment's control ticks
+    on ``threads`` Rust threads (default: one per environment, at most one per core) with the GIL
+    released, and writes the features into one array.
+
+    Environment i's numbers equal a single :class:`PegInHoleEnv`'s reset with seed ``s + i`` and
+    given the same actions, bit for bit, whatever ``num_envs`` and ``threads``. The keyword
+    arguments are :class:`PegInHoleEnv`'s, for every environment, plus ``threads``."""
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int, scenario: Optional[str] = None, *, threads: Optional[int] = None, **kwargs: Any) -> None:
+        if int(num_envs) < 1:
+            raise ScenarioError(f"num_envs={num_envs}: at least 1")
+        self.num_envs = int(num_envs)
+        self._cells = _Cells(self.num_envs, scenario, threads=threads, **kwargs)
+        c = self._cells
+        self.scenario, self.action_kind = c.scenario, c.action_kind
+        self.ticks, self.duration = c.ticks, c.duration
+        self.threads = c.native.threads
+        self.single_action_space, self.single_observation_space = c.action_space, c.observation_space
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._generators: list = [None] * self.num_envs
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._started = False
+
+    def reset(self, *, seed: Optional[Any] = None, options: Optional[dict] = None):
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ScenarioError(f"seed: {len(seeds)} seeds for {self.num_envs} environments")
+        for i, s in enumerate(seeds):
+            if s is not None or self._generators[i] is None:
+                self._generators[i], _ = gymnasium.utils.seeding.np_random(s)
+        index = list(range(self.num_envs))
+        f, o, errors = self._cells.reset(index, self._generators)
+        self._autoreset[:] = False
+        self._started = True
+        infos = self._cells.infos(o)
+        infos["hole_position_error"], infos["_hole_position_error"] = errors, np.ones(self.num_envs, dtype=bool)
+        return f.copy(), infos
+
+    def step(self, actions):
+        if not self._started:
+            raise StateError("call reset() first")
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (self.num_envs, *self.single_action_space.shape):
+            from . import CommandError
+
+            raise CommandError(f"actions: shape {actions.shape}, expected {(self.num_envs, *self.single_action_space.shape)}")
+        again = np.flatnonzero(self._autoreset)
+        errors = None
+        if again.size:
+            _, _, errors = self._cells.reset(list(again), [self._generators[i] for i in again])
+        active = ~self._autoreset
+        f, o, reward, term, trunc = self._cells.step(actions, active)
+        infos = self._cells.infos(o)
+        for i in np.flatnonzero(active & (term | trunc)):
+            infos = self._add_info(infos, {"metrics": self._cells.metrics(int(i))}, int(i))
+        for k, i in enumerate(again):
+            infos = self._add_info(infos, {"hole_position_error": errors[k]}, int(i))
+        self._autoreset = active & (term | trunc)
+        return f.copy(), reward, term, trunc, infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._cells.native.close()
 
 
 if "cdsim/PegInHole-v0" not in gymnasium.registry:
-    gymnasium.register(id="cdsim/PegInHole-v0", entry_point="cdsim.gym:PegInHoleEnv")
+    gymnasium.register(
+        id="cdsim/PegInHole-v0",
+        entry_point="cdsim.gym:PegInHoleEnv",
+        vector_entry_point="cdsim.gym:PegInHoleVecEnv",
+    )

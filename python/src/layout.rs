@@ -234,9 +234,26 @@ impl Observation {
         }
     }
 
+    /// Whether the peg is in, and whether it jammed, by the events so far.
+    pub fn flags(&self) -> (bool, bool) {
+        (self.inserted, self.jammed)
+    }
+
+    /// Whether the peg is in or jammed.
+    pub fn event(&self) -> bool {
+        self.inserted || self.jammed
+    }
+
     /// The observation after the ticks done (before the first, the start), at the time the next
     /// tick's controller reads it.
     pub fn at(&self, state: &LoopState) -> Vec<f64> {
+        let mut v = vec![0.0; OBS_LEN];
+        self.write(state, &mut v);
+        v
+    }
+
+    /// [`Observation::at`] into `v` (`OBS_LEN` values): a batch's row.
+    pub fn write(&self, state: &LoopState, v: &mut [f64]) {
         let sample = state.measured();
         let t = state.step() as f64 * self.dt;
         let m = sample.measurement(t);
@@ -252,7 +269,6 @@ impl Observation {
             .as_ref()
             .map(|c| self.hole.split(&c.wrench.force_world, &sample.t_world_obj));
         let in_contact = sample.contact.as_ref().is_some_and(|c| c.in_contact());
-        let mut v = vec![0.0; OBS_LEN];
         v[obs::T.start] = t;
         v[obs::Q].copy_from_slice(m.q.as_slice());
         v[obs::QDOT].copy_from_slice(m.qdot.as_slice());
@@ -267,6 +283,5 @@ impl Observation {
         v[obs::FLAGS].copy_from_slice(
             &[in_contact, self.inserted, self.jammed].map(|b| f64::from(u8::from(b))),
         );
-        v
     }
 }

@@ -6,7 +6,8 @@
 //! (`python/cdsim/__init__.py`) turns them into NumPy arrays and back; it checks shapes, this
 //! side checks values ([`cdsim_controller::interface::JointCommand::check`]). Errors become the
 //! package's exceptions ([`errors`]). The modules: [`layout`], [`errors`], [`controllers`],
-//! [`sim`] (`run`, `Sim`), [`paper`] (`PaperController`), [`assets`] (the shipped files).
+//! [`sim`] (`run`, `Sim`), [`batch`] (`SimBatch`), [`env`] (the
+//! Gymnasium environments), [`paper`] (`PaperController`), [`assets`] (the shipped files).
 //!
 //! A run is stepped on the calling thread ([`RunJob::start`], one [`Running::tick`] at a time),
 //! the GIL released for each tick; Python's signals are looked at between ticks, so Ctrl-C raises
@@ -14,7 +15,9 @@
 //! closed and the summary kept.
 
 mod assets;
+mod batch;
 mod controllers;
+mod env;
 mod errors;
 mod layout;
 mod paper;
@@ -29,18 +32,10 @@ use pyo3::prelude::*;
 /// write them), every field checked: the CLI's messages.
 fn load(path: &str, overrides: Option<&str>) -> PyResult<Scenario> {
     let s = Scenario::load(path).map_err(errors::of)?;
-    let Some(json) = overrides else {
+    if overrides.is_none() {
         return Ok(s);
-    };
-    let map: serde_json::Map<String, serde_json::Value> =
-        serde_json::from_str(json).map_err(|e| errors::scenario(format!("overrides: {e}")))?;
-    let mut edits = Vec::new();
-    for (k, v) in map {
-        let v: toml::Value = serde_json::from_value(v.clone())
-            .map_err(|e| errors::scenario(format!("overrides[{k:?}] = {v}: {e}")))?;
-        edits.push((k, v));
     }
-    s.with(&edits).map_err(errors::of)
+    s.with(&batch::edits(overrides)?).map_err(errors::of)
 }
 
 fn plant_kind(plant: &str) -> PyResult<PlantKind> {
@@ -65,6 +60,8 @@ fn effort_limits(scenario: &Scenario) -> CellVector {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::run, m)?)?;
     m.add_class::<sim::Sim>()?;
+    m.add_class::<batch::Batch>()?;
+    m.add_class::<env::EnvBatch>()?;
     m.add_class::<paper::PaperController>()?;
     m.add_class::<controllers::Diagnostics>()?;
     m.add("OBS_LAYOUT", layout::OBS.table())?;

@@ -43,7 +43,7 @@ pub fn value(v: impl serde::Serialize) -> toml::Value {
 pub fn run_physics(
     s: &Scenario,
     mode: cdsim_controller::controller::Mode,
-    observe: &mut dyn cdsim::run::Observer,
+    observe: &mut (dyn cdsim::run::Observer + Send),
 ) -> cdsim::run::Summary {
     let summary = cdsim::run::RunJob::default()
         .mode(mode)

@@ -32,8 +32,9 @@ impl PlantKind {
     }
 }
 
-/// What the controller commands go to.
-pub trait Plant {
+/// What the controller commands go to. `Send`, so that a started run can move to another
+/// thread (many environments stepped on a pool).
+pub trait Plant: Send {
     /// Which plant this is (the summary's `plant`).
     fn kind(&self) -> PlantKind;
     /// The state before the first tick (at t = 0).

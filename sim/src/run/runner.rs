@@ -44,7 +44,7 @@ pub struct RunJob<'a> {
     /// start stiffness of this mode.
     pub mode: Option<Mode>,
     /// A controller object to run instead of the scenario's `controller.kind`.
-    pub controller: Option<Box<dyn Controller + 'a>>,
+    pub controller: Option<Box<dyn Controller + Send + 'a>>,
     /// The controller kinds the scenario's `controller.kind` is looked up in (default: the
     /// built-in ones).
     pub registry: Option<&'a Registry>,
@@ -65,7 +65,7 @@ pub struct RunJob<'a> {
     /// Refuse a run estimated above this many minutes of compute ([`crate::run::cost`]).
     pub max_minutes: f64,
     /// More observers, after the metrics, in order.
-    pub observers: Vec<&'a mut dyn Observer>,
+    pub observers: Vec<&'a mut (dyn Observer + Send)>,
 }
 
 impl Default for RunJob<'_> {
@@ -104,7 +104,7 @@ impl<'a> RunJob<'a> {
     }
 
     /// `controller` instead of the paper's.
-    pub fn controller(mut self, controller: impl Controller + 'a) -> Self {
+    pub fn controller(mut self, controller: impl Controller + Send + 'a) -> Self {
         self.controller = Some(Box::new(controller));
         self
     }
@@ -164,7 +164,7 @@ impl<'a> RunJob<'a> {
     }
 
     /// One more observer.
-    pub fn observer(mut self, o: &'a mut dyn Observer) -> Self {
+    pub fn observer(mut self, o: &'a mut (dyn Observer + Send)) -> Self {
         self.observers.push(o);
         self
     }
@@ -263,7 +263,7 @@ impl<'a> RunJob<'a> {
                 &builtin
             }
         };
-        let controller: Box<dyn Controller + 'a> = match self.controller {
+        let controller: Box<dyn Controller + Send + 'a> = match self.controller {
             Some(c) => {
                 run.mode = None;
                 run.controller_parameters = serde_json::Value::Null;
@@ -315,11 +315,12 @@ impl<'a> RunJob<'a> {
     }
 }
 
-/// A run that has started ([`RunJob::start`]): its plant, controller, recorder and loop.
+/// A run that has started ([`RunJob::start`]): its plant, controller, recorder and loop. It is
+/// `Send`: a batch of runs is stepped on a thread pool, each run on one thread at a time.
 pub struct Running<'a> {
     run: Run,
     plant: Box<dyn Plant>,
-    controller: Box<dyn Controller + 'a>,
+    controller: Box<dyn Controller + Send + 'a>,
     watchers: Watchers<'a>,
     summary: Option<PathBuf>,
     state: LoopState,
@@ -331,7 +332,7 @@ struct Watchers<'a> {
     interrupt: Option<Interrupt>,
     progress: Option<Progress>,
     recorder: Option<Recorder>,
-    extra: Vec<&'a mut dyn Observer>,
+    extra: Vec<&'a mut (dyn Observer + Send)>,
 }
 
 impl Observer for Watchers<'_> {
@@ -375,7 +376,7 @@ impl<'a> Running<'a> {
     }
 
     /// The controller (e.g. to hand it the next command).
-    pub fn controller_mut(&mut self) -> &mut (dyn Controller + 'a) {
+    pub fn controller_mut(&mut self) -> &mut (dyn Controller + Send + 'a) {
         self.controller.as_mut()
     }
 
@@ -438,5 +439,15 @@ pub fn completed(job: RunJob<'_>, scenario: &Scenario, what: &str) -> Result<Sum
             path: scenario.path.clone(),
             message: format!("the {what} run stopped early: {}", s.stop),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// A batch of environments moves started runs between a pool's threads.
+    #[test]
+    fn a_started_run_is_send() {
+        fn send<T: Send>() {}
+        send::<crate::run::runner::Running<'static>>();
     }
 }

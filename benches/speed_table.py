@@ -1,0 +1,202 @@
+#!/usr/bin/env python3
+"""cdsim's speed beside MuJoCo's and robosuite's, measured side by side in one run on this
+machine (a benchmark script, not a test; absolute times do not carry between machines, ratios
+do). One command:
+
+    python3 benches/speed_table.py [--capsule ../shared/bench/mujoco-twin] [--seconds 5]
+                                   [--no-criterion] [--no-robosuite] [--json PATH]
+
+It prints one Markdown table (and writes it as JSON with ``--json PATH``):
+
+- the free and in-contact physics tick (criterion medians of ``benches/closed_loop.rs``) against
+  the project's MuJoCo twin (``benches/mujoco_twin.py``, the same 97 boxes and cylinder peg) and,
+  with ``--capsule``, the cheaper capsule-in-33-boxes model a MuJoCo user would write first;
+- the paper's controller tick (``benches/controller_tick.rs``, cds_cms) against that model's free
+  step;
+- a whole 8 s hole_z run (``cdsim run --no-record``, best of 3);
+- environment steps a second of ``cdsim.VecEnv`` (impedance actions, 10 ms, seeded random
+  actions) for 1, 2, … environments up to this machine's cores, and each count's speed-up;
+- robosuite 1.5.2's TwoArmPegInHole (two Pandas, OSC at 20 Hz) stepped with random actions, in
+  its own venv under ``~/.cache/cdsim-robosuite`` that this script makes (robosuite needs mujoco
+  3.3.x; nothing of it reaches the test command), in environment steps and simulated seconds a
+  second; cdsim's one environment against it.
+
+Needs ``pip install ./python[gym] mujoco`` in the running Python and the Rust toolchain.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+HOLE_Z = ROOT / "assets" / "scenarios" / "hole_z.toml"
+ROBOSUITE_VENV = Path.home() / ".cache" / "cdsim-robosuite"
+
+ROBOSUITE_PROBE = r"""
+import json, sys, time
+import numpy as np
+import robosuite as suite
+seconds = float(sys.argv[1])
+env = suite.make("TwoArmPegInHole", robots=["Panda", "Panda"], has_renderer=False,
+                 has_offscreen_renderer=False, use_camera_obs=False, control_freq=20,
+                 horizon=10**9, ignore_done=True)
+env.reset()
+rng = np.random.default_rng(0)
+low, high = env.action_spec
+for _ in range(20):
+    env.step(rng.uniform(low, high))
+n, t0 = 0, time.perf_counter()
+while time.perf_counter() - t0 < seconds:
+    env.step(rng.uniform(low, high))
+    n += 1
+wall = time.perf_counter() - t0
+print(json.dumps({"steps_per_s": n / wall, "control_freq": env.control_freq,
+                  "robosuite": suite.__version__}))
+"""
+
+
+def criterion(name: str) -> float:
+    """criterion's last median of bench ``name`` (µs)."""
+    f = TARGET / "criterion" / name / "new" / "estimates.json"
+    return json.loads(f.read_text())["median"]["point_estimate"] / 1e3
+
+
+def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
+    print("$", " ".join(str(c) for c in cmd), file=sys.stderr, flush=True)
+    return subprocess.run(cmd, check=True, **kw)
+
+
+def benches(again: bool) -> dict[str, float]:
+    """criterion's medians of the two physics ticks and the paper's tick (µs), run first unless
+    ``again`` is false (then its last estimates under the target dir)."""
+    if again:
+        run(["cargo", "bench", "--bench", "closed_loop", "--", "^physics_tick_(free|in_contact)$",
+             "--warm-up-time", "1", "--measurement-time", "4"], cwd=ROOT)
+        run(["cargo", "bench", "--bench", "controller_tick", "--", "controller_tick/cds_cms",
+             "--warm-up-time", "1", "--measurement-time", "4"], cwd=ROOT)
+    return {
+        "free": criterion("physics_tick_free"),
+        "contact": criterion("physics_tick_in_contact"),
+        # criterion's folder of the bench id "controller_tick/cds_cms".
+        "controller": criterion("controller_tick_cds_cms"),
+    }
+
+
+def twin() -> dict[str, float]:
+    """The project's twin: its table's MuJoCo column, µs per simulated ms."""
+    out = run([sys.executable, str(ROOT / "benches" / "mujoco_twin.py"), "--no-criterion"],
+              cwd=ROOT, capture_output=True, text=True).stdout
+    rows = dict(re.findall(r"^\| (free|in contact) \| [\d.]+ \| ([\d.]+) \|", out, re.M))
+    return {"free": float(rows["free"]), "contact": float(rows["in contact"])}
+
+
+def capsule(folder: Path) -> dict[str, float]:
+    """The capsule model's dt = 1 ms rows, µs per simulated ms."""
+    out = Path("/tmp/cdsim_capsule.json")
+    run([sys.executable, str(folder / "bench_cell.py"), "--out", str(out)], capture_output=True)
+    r = json.loads(out.read_text())
+    return {"free": r["free dt=1ms"]["us_per_sim_ms"], "contact": r["contact dt=1ms"]["us_per_sim_ms"]}
+
+
+def whole_run() -> float:
+    """A whole 8 s hole_z run, best of 3 (s)."""
+    cdsim_bin = TARGET / "release" / "cdsim"
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        run([str(cdsim_bin), "run", str(HOLE_Z), "--no-record", "--summary", "/tmp/cdsim_speed.json"],
+            capture_output=True)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def env_steps(n: int, seconds: float) -> float:
+    """``cdsim.VecEnv`` of ``n`` environments: environment steps a second."""
+    import cdsim
+
+    envs = cdsim.VecEnv(n, str(HOLE_Z))
+    envs.reset(seed=0)
+    # Uniform random actions drawn as the robosuite probe draws its own (Box.sample's own cost,
+    # ~0.1 ms a call, would be the policy's, not the simulator's).
+    rng = np.random.default_rng(0)
+    shape = envs.action_space.shape
+    for _ in range(10):
+        envs.step(rng.uniform(-1.0, 1.0, shape))
+    k, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        envs.step(rng.uniform(-1.0, 1.0, shape))
+        k += 1
+    rate = k * n / (time.perf_counter() - t0)
+    envs.close()
+    return rate
+
+
+def robosuite(seconds: float) -> dict:
+    py = ROBOSUITE_VENV / "bin" / "python"
+    if not py.exists():
+        run([sys.executable, "-m", "venv", str(ROBOSUITE_VENV)])
+        run([str(py), "-m", "pip", "install", "--quiet", "robosuite==1.5.2", "mujoco==3.3.*", "numpy"])
+    out = run([str(py), "-c", ROBOSUITE_PROBE, str(seconds)], capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--capsule", type=Path, default=ROOT.parent / "shared" / "bench" / "mujoco-twin",
+                    help="the capsule model's folder (bench_cell.py); skipped if absent")
+    ap.add_argument("--seconds", type=float, default=5.0, help="wall time per environment count")
+    ap.add_argument("--max-envs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--no-robosuite", action="store_true")
+    ap.add_argument("--no-criterion", action="store_true", help="reuse criterion's last estimates")
+    ap.add_argument("--json", type=Path)
+    a = ap.parse_args()
+
+    ours = benches(not a.no_criterion)
+    mj = twin()
+    cap = capsule(a.capsule) if (a.capsule / "bench_cell.py").exists() else None
+    run8 = whole_run()
+    counts = sorted({1, *range(2, a.max_envs + 1, max(1, a.max_envs // 4))} | {a.max_envs})
+    rates = {n: env_steps(n, a.seconds) for n in counts}
+    rs = None if a.no_robosuite else robosuite(a.seconds)
+
+    rows = [
+        ("free tick (µs per simulated ms)", ours["free"], mj["free"], cap and cap["free"]),
+        ("in-contact tick (µs per simulated ms)", ours["contact"], mj["contact"], cap and cap["contact"]),
+        ("the paper's controller tick, cds_cms (µs) vs the free step", ours["controller"], mj["free"],
+         cap and cap["free"]),
+    ]
+    print(f"\n{time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, one run of benches/speed_table.py\n")
+    print("| measure | cdsim | project twin (MuJoCo) | ratio | capsule model (MuJoCo) | ratio |")
+    print("|---|---|---|---|---|---|")
+    for name, x, t, c in rows:
+        cap_cells = f"{c:.1f} | {x / c:.2f}×" if c else "– | –"
+        print(f"| {name} | {x:.1f} | {t:.1f} | {x / t:.2f}× | {cap_cells} |")
+    print(f"\nA whole 8 s hole_z run (cdsim run --no-record, best of 3): {run8:.2f} s\n")
+    print("| environments | env steps/s | × one | simulated s per s |")
+    print("|---|---|---|---|")
+    for n, r in rates.items():
+        print(f"| {n} | {r:.0f} | {r / rates[1]:.2f}× | {r * 0.01:.1f} |")
+    if rs:
+        sim_s = rs["steps_per_s"] / rs["control_freq"]
+        ours_s = rates[1] * 0.01
+        print(f"\nrobosuite {rs['robosuite']} TwoArmPegInHole, random actions: {rs['steps_per_s']:.1f} env steps/s, "
+              f"{sim_s:.2f} simulated s per s; one cdsim environment: {rates[1] / rs['steps_per_s']:.0f}× its steps, "
+              f"{ours_s / sim_s:.1f}× its simulated time")
+    if a.json:
+        a.json.write_text(json.dumps({"ticks": ours, "twin": mj, "capsule": cap, "run_8s": run8,
+                                      "env_steps": rates, "robosuite": rs}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
