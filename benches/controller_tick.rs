@@ -18,6 +18,12 @@
 //!   instead of 14, P3 as G·diag·Gᵀ: three clean runs cds_cms 9.89 / 9.58 / 10.05 µs, cms_only
 //!   8.5 / 7.3 / 9.6 µs, fixed 4.9 / 5.8 / 5.4 µs (a noisy run: 16.2). hole_x/y/z summaries
 //!   moved ≤ 2e-9 relative outside contact, ≤ 5.5e-4 in hole_y's contact means.
+//! - 2026-12-22, a slow day of this VM (its physics ticks 1.4× those of 2026-12-18):
+//!   `controller_tick/cds_cms` 19.1–19.9 µs; `controller_tick_in_loop/cds_cms` (one controller
+//!   ticked along the task, warm) 17.0–17.4 µs. perf of the latter, self time:
+//!   `RelativeJacobianRate::along` 14 %, `null_space` 12 %, nalgebra's dynamic products 13 %,
+//!   `forward` 6 %, `prioritized_velocity` 5 %, `point_jacobian_rate` 5 %, `motion_rate` 4 %,
+//!   the triangular solves 5 %, `stiffness_jacobian` 4 %, `sincos` 3 %.
 
 use cdsim::run::{PaperController, Run};
 use cdsim_controller::Matrix6;

@@ -3,7 +3,7 @@
 machine (a benchmark script, not a test; absolute times do not carry between machines, ratios
 do). One command:
 
-    python3 benches/speed_table.py [--capsule ../shared/bench/mujoco-twin] [--seconds 5]
+    python3 benches/speed_table.py [--capsule ../shared/bench/mujoco-twin] [--seconds 10]
                                    [--no-criterion] [--no-robosuite] [--json PATH]
 
 It prints one Markdown table (and writes it as JSON with ``--json PATH``):
@@ -11,8 +11,8 @@ It prints one Markdown table (and writes it as JSON with ``--json PATH``):
 - the free and in-contact physics tick (criterion medians of ``benches/closed_loop.rs``) against
   the project's MuJoCo twin (``benches/mujoco_twin.py``, the same 97 boxes and cylinder peg) and,
   with ``--capsule``, the cheaper capsule-in-33-boxes model a MuJoCo user would write first;
-- the paper's controller tick (``benches/controller_tick.rs``, cds_cms) against that model's free
-  step;
+- the paper's controller tick (``benches/controller_tick.rs``, cds_cms: from a fresh copy, and
+  ticked along the task as the loop ticks it) against that model's free step;
 - a whole 8 s hole_z run (``cdsim run --no-record``, best of 3);
 - environment steps a second of ``cdsim.VecEnv`` (impedance actions, 10 ms, seeded random
   actions) for 1, 2, … environments up to this machine's cores, and each count's speed-up;
@@ -82,13 +82,14 @@ def benches(again: bool) -> dict[str, float]:
     if again:
         run(["cargo", "bench", "--bench", "closed_loop", "--", "^physics_tick_(free|in_contact)$",
              "--warm-up-time", "1", "--measurement-time", "4"], cwd=ROOT)
-        run(["cargo", "bench", "--bench", "controller_tick", "--", "controller_tick/cds_cms",
+        run(["cargo", "bench", "--bench", "controller_tick", "--", "cds_cms",
              "--warm-up-time", "1", "--measurement-time", "4"], cwd=ROOT)
     return {
         "free": criterion("physics_tick_free"),
         "contact": criterion("physics_tick_in_contact"),
         # criterion's folder of the bench id "controller_tick/cds_cms".
         "controller": criterion("controller_tick_cds_cms"),
+        "controller_in_loop": criterion("controller_tick_in_loop_cds_cms"),
     }
 
 
@@ -154,8 +155,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--capsule", type=Path, default=ROOT.parent / "shared" / "bench" / "mujoco-twin",
                     help="the capsule model's folder (bench_cell.py); skipped if absent")
-    ap.add_argument("--seconds", type=float, default=5.0, help="wall time per environment count")
+    ap.add_argument("--seconds", type=float, default=10.0, help="wall time per environment count")
     ap.add_argument("--max-envs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--rounds", type=int, default=5, help="turns of the environment counts")
     ap.add_argument("--no-robosuite", action="store_true")
     ap.add_argument("--no-criterion", action="store_true", help="reuse criterion's last estimates")
     ap.add_argument("--json", type=Path)
@@ -166,7 +168,13 @@ def main() -> int:
     cap = capsule(a.capsule) if (a.capsule / "bench_cell.py").exists() else None
     run8 = whole_run()
     counts = sorted({1, *range(2, a.max_envs + 1, max(1, a.max_envs // 4))} | {a.max_envs})
-    rates = {n: env_steps(n, a.seconds) for n in counts}
+    # The counts in turn, `--rounds` times, the median of each: a shared VM's speed drifts
+    # within a minute by more than the differences measured here.
+    runs: dict[int, list[float]] = {n: [] for n in counts}
+    for _ in range(a.rounds):
+        for n in counts:
+            runs[n].append(env_steps(n, a.seconds / a.rounds))
+    rates = {n: float(np.median(r)) for n, r in runs.items()}
     rs = None if a.no_robosuite else robosuite(a.seconds)
 
     rows = [
@@ -174,6 +182,8 @@ def main() -> int:
         ("in-contact tick (µs per simulated ms)", ours["contact"], mj["contact"], cap and cap["contact"]),
         ("the paper's controller tick, cds_cms (µs) vs the free step", ours["controller"], mj["free"],
          cap and cap["free"]),
+        ("the same, ticked along the task in a loop (µs) vs the free step", ours["controller_in_loop"],
+         mj["free"], cap and cap["free"]),
     ]
     print(f"\n{time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, one run of benches/speed_table.py\n")
     print("| measure | cdsim | project twin (MuJoCo) | ratio | capsule model (MuJoCo) | ratio |")
@@ -182,10 +192,11 @@ def main() -> int:
         cap_cells = f"{c:.1f} | {x / c:.2f}×" if c else "– | –"
         print(f"| {name} | {x:.1f} | {t:.1f} | {x / t:.2f}× | {cap_cells} |")
     print(f"\nA whole 8 s hole_z run (cdsim run --no-record, best of 3): {run8:.2f} s\n")
-    print("| environments | env steps/s | × one | simulated s per s |")
-    print("|---|---|---|---|")
+    print(f"| environments | env steps/s (median of {a.rounds} turns) | × one | simulated s per s | turns |")
+    print("|---|---|---|---|---|")
     for n, r in rates.items():
-        print(f"| {n} | {r:.0f} | {r / rates[1]:.2f}× | {r * 0.01:.1f} |")
+        turns = " ".join(f"{x:.0f}" for x in runs[n])
+        print(f"| {n} | {r:.0f} | {r / rates[1]:.2f}× | {r * 0.01:.1f} | {turns} |")
     if rs:
         sim_s = rs["steps_per_s"] / rs["control_freq"]
         ours_s = rates[1] * 0.01
@@ -194,7 +205,7 @@ def main() -> int:
               f"{ours_s / sim_s:.1f}× its simulated time")
     if a.json:
         a.json.write_text(json.dumps({"ticks": ours, "twin": mj, "capsule": cap, "run_8s": run8,
-                                      "env_steps": rates, "robosuite": rs}, indent=1))
+                                      "env_steps": rates, "env_steps_turns": runs, "robosuite": rs}, indent=1))
     return 0
 
 
