@@ -26,11 +26,19 @@ const FEATURE_CLIP: f64 = 10.0;
 /// Features before the action-dependent ones.
 const BASE_FEATURES: usize = 12;
 
+/// What an action sets: the paper's controller's target and stiffness, or the joints' command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActionKind {
+    Impedance,
+    Joint,
+}
+
 /// The environment's parameters, as `PegInHoleEnv`'s keyword arguments name them.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvParams {
-    pub action: String,
+    pub action: ActionKind,
     pub control_period: f64,
     pub max_step: f64,
     pub max_offset: f64,
@@ -45,9 +53,6 @@ pub struct EnvParams {
 
 impl EnvParams {
     fn check(&self) -> Result<(), String> {
-        if self.action != "impedance" && self.action != "joint" {
-            return Err(format!("action={:?}: 'impedance' or 'joint'", self.action));
-        }
         let positive = [
             ("control_period", self.control_period),
             ("max_step", self.max_step),
@@ -81,7 +86,7 @@ impl EnvParams {
     }
 
     fn impedance(&self) -> bool {
-        self.action == "impedance"
+        self.action == ActionKind::Impedance
     }
 
     pub fn action_len(&self) -> usize {
@@ -176,7 +181,7 @@ impl EnvBatch {
     /// Environment `i`'s action set on its run: the paper controller's target and K_des, or
     /// the joint command it holds.
     fn apply(&mut self, i: usize, a: &[f64]) -> PyResult<()> {
-        let p = self.params.clone();
+        let p = self.params;
         let impedance = p.impedance();
         let e = &mut self.episodes[i];
         if impedance {
@@ -424,7 +429,7 @@ impl EnvBatch {
         let status = self.cells.step(py, Some(&active), self.ticks, true)?;
         let (mut reward, mut term, mut trunc, mut stopped) =
             (vec![0.0; n], vec![false; n], vec![false; n], vec![false; n]);
-        let p = self.params.clone();
+        let p = self.params;
         for i in (0..n).filter(|&i| active[i]) {
             let o = &self.cells.obs[i * OBS_LEN..(i + 1) * OBS_LEN];
             let depth = o[obs::TIP.start];
