@@ -282,7 +282,15 @@ impl EnvBatch {
         threads: Option<usize>,
         record: Option<std::path::PathBuf>,
     ) -> PyResult<Self> {
-        let params: EnvParams = serde_json::from_str(params)
+        let params: serde_json::Value = serde_json::from_str(params)
+            .map_err(|e| errors::scenario(format!("the environment's parameters: {e}")))?;
+        let action = &params["action"];
+        if serde_json::from_value::<ActionKind>(action.clone()).is_err() {
+            return Err(errors::scenario(format!(
+                "action={action}: 'impedance' or 'joint'"
+            )));
+        }
+        let params: EnvParams = serde_json::from_value(params)
             .map_err(|e| errors::scenario(format!("the environment's parameters: {e}")))?;
         params.check().map_err(errors::scenario)?;
         let base = load(path, overrides)?;

@@ -104,7 +104,7 @@ def test_bad_batches_and_actions_are_refused_by_name():
         cdsim.VecEnv(0, scenario("hole_z"))
     with pytest.raises(cdsim.ScenarioError, match="threads = 0"):
         cdsim.VecEnv(2, scenario("hole_z"), threads=0)
-    with pytest.raises(cdsim.ScenarioError, match="`impedance` or `joint`"):
+    with pytest.raises(cdsim.ScenarioError, match="action=\"torque\": 'impedance' or 'joint'"):
         cdsim.VecEnv(2, scenario("hole_z"), action="torque")
     with pytest.raises(cdsim.ScenarioError, match="max_step=-1"):
         cdsim.VecEnv(2, scenario("hole_z"), max_step=-1.0)
