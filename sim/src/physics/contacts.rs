@@ -17,8 +17,8 @@
 
 use rapier3d::math::{Pose, Vector};
 use rapier3d::prelude::{
-    ColliderSet, ContactModificationContext, PairFilterContext, PhysicsHooks, Real,
-    RigidBodyHandle, RigidBodySet, Shape, ShapeType, SolverFlags,
+    Collider, ColliderHandle, ColliderSet, ContactModificationContext, PairFilterContext,
+    PhysicsHooks, Real, RigidBodyHandle, RigidBodySet, Shape, ShapeType, SolverFlags,
 };
 
 /// The multiple of the step's relative travel within which a contact is kept (beyond `floor`):
@@ -39,6 +39,9 @@ pub struct LoadPathContacts {
     radius: Vec<Real>,
     /// Per body: an upper bound of the speed of any point of its colliders, at the step's start.
     speed: Vec<Real>,
+    /// Per collider (by handle index): its extent at the step's start and the pose it was taken
+    /// at, so that a collider beside many others is described once a step, not once a pair.
+    extents: Vec<Option<(Pose, Extent)>>,
 }
 
 impl LoadPathContacts {
@@ -67,17 +70,38 @@ impl LoadPathContacts {
             dt: 0.0,
             speed: vec![0.0; radius.len()],
             radius,
+            extents: Vec::new(),
         }
     }
 
-    /// Takes the bodies' velocities at the start of a step of `dt` seconds.
-    pub fn prepare(&mut self, bodies: &RigidBodySet, dt: Real) {
+    /// Takes the bodies' velocities and the colliders' extents at the start of a step of `dt`
+    /// seconds.
+    pub fn prepare(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet, dt: Real) {
         self.dt = dt;
         for (h, rb) in bodies.iter() {
             let i = h.0.into_raw_parts().0 as usize;
             if let (Some(s), Some(r)) = (self.speed.get_mut(i), self.radius.get(i)) {
                 *s = rb.linvel().length() + rb.angvel().length() * r;
             }
+        }
+        self.extents.iter_mut().for_each(|e| *e = None);
+        for (h, c) in colliders.iter() {
+            let i = h.0.into_raw_parts().0 as usize;
+            if self.extents.len() <= i {
+                self.extents.resize_with(i + 1, || None);
+            }
+            let pose = *c.position();
+            self.extents[i] = Extent::of(c.shape(), &pose).map(|e| (pose, e));
+        }
+    }
+
+    /// A collider's extent: the one [`Self::prepare`] took if the collider has not moved since,
+    /// else taken now.
+    fn extent(&self, handle: ColliderHandle, collider: &Collider) -> Option<Extent> {
+        let cached = self.extents.get(handle.0.into_raw_parts().0 as usize);
+        match cached {
+            Some(Some((pose, e))) if pose == collider.position() => Some(*e),
+            _ => Extent::of(collider.shape(), collider.position()),
         }
     }
 
@@ -106,6 +130,7 @@ impl LoadPathContacts {
 }
 
 /// A convex shape's extent along a unit direction, for the pair filter's separating axes.
+#[derive(Clone, Copy, Debug)]
 enum Extent {
     /// A ball, a cylinder, a rounded cylinder or a capsule: an axis segment (centre, unit axis, half length), a
     /// radius swept around it (0 for the capsule) and a ball on top.
@@ -271,13 +296,10 @@ impl PhysicsHooks for LoadPathContacts {
         if limit >= self.prediction {
             return Some(SolverFlags::default());
         }
-        let (c1, c2) = (
-            &context.colliders[context.collider1],
-            &context.colliders[context.collider2],
-        );
+        let (h1, h2) = (context.collider1, context.collider2);
         let (Some(a), Some(b)) = (
-            Extent::of(c1.shape(), c1.position()),
-            Extent::of(c2.shape(), c2.position()),
+            self.extent(h1, &context.colliders[h1]),
+            self.extent(h2, &context.colliders[h2]),
         ) else {
             return Some(SolverFlags::default());
         };

@@ -480,7 +480,8 @@ impl CellWorld {
         self.world.integration_parameters.dt = h as Real;
         reading.wrench = Default::default();
         for _ in 0..n {
-            self.contacts.prepare(&self.world.bodies, h as Real);
+            self.contacts
+                .prepare(&self.world.bodies, &self.world.colliders, h as Real);
             self.world.step_with_events(&self.contacts, &());
             self.steps += 1;
             let w = sensor::read(
