@@ -87,3 +87,43 @@ fn same_scenario_gives_the_same_summary() {
     };
     assert_eq!(strip(&a), strip(&b));
 }
+
+/// A plant the caller built ([`RunJob::with_plant`]) runs under the same loop: the built-in
+/// kinematic plant, handed over as an external one, gives the kinematic run's numbers bit for
+/// bit; an external kind without its plant is refused by name.
+#[test]
+fn a_caller_s_plant_runs_under_the_same_loop() {
+    use cdsim::error::Error;
+    use cdsim::run::kinematic::KinematicPlant;
+    use cdsim::run::{Plant, Sample};
+    use cdsim_controller::interface::JointCommand;
+
+    struct Theirs(KinematicPlant);
+    impl Plant for Theirs {
+        fn kind(&self) -> PlantKind {
+            PlantKind::External
+        }
+        fn sample(&self) -> &Sample {
+            self.0.sample()
+        }
+        fn advance(&mut self, cmd: &JointCommand, dt: f64) -> Result<&Sample, Error> {
+            self.0.advance(cmd, dt)
+        }
+    }
+
+    let s = cdsim_suite::load("hole_z");
+    let cell = s.cell();
+    let q0 = s.start_configuration(&cell).unwrap();
+    let theirs = RunJob::new(PlantKind::Kinematic)
+        .with_plant(Box::new(Theirs(KinematicPlant::new(cell, q0))))
+        .execute(&s)
+        .unwrap();
+    let ours = run("hole_z", Mode::CdsCms);
+    assert_eq!(theirs.plant, PlantKind::External);
+    assert_eq!(theirs.steps, ours.steps);
+    assert_eq!(theirs.e_k_final.to_bits(), ours.e_k_final.to_bits());
+    assert_eq!(theirs.q_b_final, ours.q_b_final);
+
+    let refused = RunJob::new(PlantKind::External).execute(&s).unwrap_err();
+    assert!(refused.to_string().contains("with_plant"), "{refused}");
+}

@@ -30,7 +30,7 @@ import os
 import tempfile
 from os import PathLike, fspath
 from pathlib import Path as _FsPath
-from typing import Any, Callable, Mapping, Optional, Union
+from typing import Any, Callable, Literal, Mapping, Optional, Union
 
 import numpy as np
 
@@ -39,11 +39,12 @@ from .errors import (
     CommandError,
     Error,
     OutputError,
+    PlantError,
     RunStopped,
     ScenarioError,
     StateError,
 )
-from .types import Command, Mode, Observation, Plant, Summary
+from .types import Command, Mode, Observation, Plant, PlantName, Sample, Summary
 
 __all__ = [
     "run",
@@ -51,6 +52,9 @@ __all__ = [
     "SimBatch",
     "VecEnv",
     "PaperController",
+    "Plant",
+    "Sample",
+    "Kinematics",
     "scenario_path",
     "scenarios",
     "assets_dir",
@@ -62,6 +66,7 @@ __all__ = [
     "StateError",
     "RunStopped",
     "OutputError",
+    "PlantError",
     "JOINTS",
     "VERSION",
 ]
@@ -91,6 +96,8 @@ def _slices(layout: list, length: int, what: str) -> dict:
 
 _OBS = _slices(_native.OBS_LAYOUT, _native.OBS_LEN, "observation")
 _CMD = _slices(_native.CMD_LAYOUT, _native.CMD_LEN, "command")
+_SAMPLE = _slices(_native.SAMPLE_LAYOUT, _native.SAMPLE_LEN, "sample")
+_POINT = _slices(_native.POINT_LAYOUT, _native.POINT_LEN, "contact point")
 #: The observation's scalars (one value each): read as Python numbers, the flags as bools.
 _OBS_SCALARS = tuple(n for n, sl in _OBS.items() if sl.stop - sl.start == 1)
 _OBS_FLAGS = ("in_contact", "inserted", "jammed")
@@ -194,6 +201,122 @@ def _pack_command(command: Command) -> bytes:
     return buf.tobytes()
 
 
+def _command_of(raw: bytes) -> Command:
+    """A packed command as the dict a :class:`Plant` gets (``damping`` ``None`` when not
+    given)."""
+    v = np.frombuffer(raw, dtype=np.float64).copy()
+    command: dict = {key: v[_CMD[key]] for key in _CMD_VECTORS}
+    if v[_HAS_DAMPING] == 0.0:
+        command["damping"] = None
+    return command  # type: ignore[return-value]
+
+
+_SAMPLE_SHAPES = {
+    "q": (JOINTS,),
+    "qdot": (JOINTS,),
+    "T_world_obj": (4, 4),
+    "T_world_tool": (4, 4),
+    "wrench": (6,),
+    "T_world_sensor": (4, 4),
+}
+_SAMPLE_POINTS = {
+    "contact_points": "point",
+    "contact_normals": "normal",
+    "contact_forces": "force",
+    "contact_penetrations": "penetration",
+}
+_SAMPLE_KEYS = {"t"} | set(_SAMPLE_SHAPES) | set(_SAMPLE_POINTS)
+
+
+def _pack_sample(sample: Any) -> bytes:
+    """A :class:`Sample` in its packed form. Keys and shapes are checked here, values (finite,
+    rigid poses, the loop's time) on the Rust side; either names the field."""
+    if not isinstance(sample, Mapping):
+        raise PlantError(f"a sample is a dict of arrays, got {type(sample).__name__}")
+    unknown = set(sample) - _SAMPLE_KEYS
+    if unknown:
+        raise PlantError(f"sample: unknown key(s) {sorted(unknown)}")
+    v = np.zeros(_native.SAMPLE_LEN)
+    if "t" not in sample:
+        raise PlantError("sample['t'] is missing: the time after the step (s)")
+    v[_SAMPLE["t"]] = float(sample["t"])
+    contact = sample.get("wrench") is not None
+    for key, shape in _SAMPLE_SHAPES.items():
+        x = sample.get(key)
+        if x is None:
+            if key in ("wrench", "T_world_sensor") and not contact:
+                continue
+            raise PlantError(f"sample[{key!r}] is missing: give an array of shape {shape}")
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != shape:
+            raise PlantError(f"sample[{key!r}]: shape {x.shape}, expected {shape}")
+        v[_SAMPLE[key]] = x.reshape(-1)
+    v[_SAMPLE["has_contact"]] = 1.0 if contact else 0.0
+    given = [k for k in _SAMPLE_POINTS if sample.get(k) is not None]
+    if given and not contact:
+        raise PlantError(f"sample{given}: contact points need the 'wrench' of a plant with contact")
+    if given and len(given) != len(_SAMPLE_POINTS):
+        raise PlantError(f"sample: give all of {sorted(_SAMPLE_POINTS)} or none, got {given}")
+    n = 0
+    points = np.zeros((0, _native.POINT_LEN))
+    if given:
+        n = len(np.asarray(sample["contact_points"]))
+        points = np.zeros((n, _native.POINT_LEN))
+        for key, field in _SAMPLE_POINTS.items():
+            sl = _POINT[field]
+            x = np.asarray(sample[key], dtype=np.float64)
+            shape = (n,) if sl.stop - sl.start == 1 else (n, sl.stop - sl.start)
+            if x.shape != shape:
+                raise PlantError(f"sample[{key!r}]: shape {x.shape}, expected {shape}")
+            points[:, sl] = x.reshape(n, sl.stop - sl.start)
+    v[_SAMPLE["points"]] = n
+    return v.tobytes() + points.tobytes()
+
+
+class _PlantAdapter:
+    """A :class:`Plant` as the native loop calls it: packed command in, packed sample out."""
+
+    def __init__(self, plant: Plant) -> None:
+        for method in ("reset", "advance"):
+            if not callable(getattr(plant, method, None)):
+                raise PlantError(
+                    f"plant: {type(plant).__name__} has no {method}() (a cdsim.Plant has reset() "
+                    "and advance(command, dt))"
+                )
+        self.plant = plant
+
+    def reset(self) -> bytes:
+        return _pack_sample(self.plant.reset())
+
+    def advance(self, raw: bytes, dt: float) -> bytes:
+        return _pack_sample(self.plant.advance(_command_of(raw), dt))
+
+
+def _plant(plant: Union[PlantName, Plant]) -> Any:
+    """What the native side takes for ``plant``: a plant's name, or a Python plant's adapter."""
+    return plant if isinstance(plant, str) else _PlantAdapter(plant)
+
+
+class Kinematics:
+    """The cell of a scenario (with ``overrides``) as the Rust plants compute it, for a plant
+    written in Python: ``q0``, the run's start configuration (14,, rad), and ``frames(q)``,
+    ``T_world_obj`` and ``T_world_tool`` (4, 4) at joint angles ``q``."""
+
+    def __init__(self, scenario_path: Path, *, overrides: Optional[Mapping[str, Any]] = None) -> None:
+        self._kin = _native.Kinematics(fspath(scenario_path), overrides=_overrides(overrides))
+
+    @property
+    def q0(self) -> np.ndarray:
+        return np.frombuffer(self._kin.q0, dtype=np.float64).copy()
+
+    def frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q = np.asarray(q, dtype=np.float64)
+        if q.shape != (JOINTS,):
+            raise CommandError(f"q: shape {q.shape}, expected ({JOINTS},)")
+        v = np.frombuffer(self._kin.frames(q.tobytes()), dtype=np.float64)
+        return v[:16].reshape(4, 4).copy(), v[16:].reshape(4, 4).copy()
+
+
 def _overrides(overrides: Optional[Mapping[str, Any]]) -> Optional[str]:
     if overrides is None:
         return None
@@ -272,13 +395,14 @@ def run(
     overrides: Optional[Mapping[str, Any]] = None,
     controller: Optional[Callable[[Obs], Command]] = None,
     record: Optional[Path] = None,
-    plant: Plant = "physics",
+    plant: Union[PlantName, Plant] = "physics",
 ) -> Summary:
     """``cdsim run``: the scenario (with ``overrides``, dotted paths as in sweep files) to its
     end; the summary, as ``cdsim run --summary`` writes it. ``controller`` ``None`` runs the
     scenario's own; a callable ``obs -> command dict`` runs instead, once per control tick
     (a command with ``"diagnostics"`` from :meth:`PaperController.tick` reports them).
-    ``record``: an ``.rrd`` path. A controller that raises ends the run with its exception,
+    ``record``: an ``.rrd`` path. ``plant``: ``"physics"``, ``"kinematic"``, or a
+    :class:`Plant` written in Python. A controller that raises ends the run with its exception,
     whose ``summary`` attribute holds the summary so far; Ctrl-C raises ``KeyboardInterrupt``
     with the recording closed; a run that stops early otherwise (the simulation diverged)
     raises :class:`RunStopped` with ``summary`` and ``stop``."""
@@ -298,7 +422,7 @@ def run(
             overrides=_overrides(overrides),
             controller=callback,
             record=_path(record),
-            plant=plant,
+            plant=_plant(plant),
         )
     except BaseException as e:
         raise _with_summary(e)
@@ -322,12 +446,12 @@ class Sim:
         self,
         scenario_path: Path,
         *,
-        plant: Plant = "physics",
+        plant: Union[PlantName, Plant] = "physics",
         overrides: Optional[Mapping[str, Any]] = None,
         record: Optional[Path] = None,
     ) -> None:
         self._sim = _native.Sim(
-            fspath(scenario_path), plant=plant, overrides=_overrides(overrides), record=_path(record)
+            fspath(scenario_path), plant=_plant(plant), overrides=_overrides(overrides), record=_path(record)
         )
         self.scenario_path = fspath(scenario_path)
 
@@ -416,7 +540,7 @@ class SimBatch:
         scenario_path: Path,
         n: int,
         *,
-        plant: Plant = "physics",
+        plant: Literal["physics", "kinematic"] = "physics",
         overrides: Optional[Mapping[str, Any]] = None,
         threads: Optional[int] = None,
         record: Optional[Path] = None,

@@ -3,12 +3,16 @@
 python/src/layout.rs); use the ``cdsim`` package, which turns them into NumPy arrays. Errors are
 raised as ``cdsim.errors`` classes."""
 
-from typing import Callable, Optional, Tuple
+from typing import Callable, Optional, Protocol, Tuple, Union
 
 OBS_LAYOUT: list[Tuple[str, int, int]]
 OBS_LEN: int
 CMD_LAYOUT: list[Tuple[str, int, int]]
 CMD_LEN: int
+SAMPLE_LAYOUT: list[Tuple[str, int, int]]
+SAMPLE_LEN: int
+POINT_LAYOUT: list[Tuple[str, int, int]]
+POINT_LEN: int
 #: ``(path under assets/, text)`` of each shipped scenario, URDF and baseline.
 ASSETS: list[Tuple[str, bytes]]
 VERSION: str
@@ -21,18 +25,35 @@ class Diagnostics:
     @property
     def k_cms(self) -> Optional[Tuple[float, float]]: ...
 
+class PlantAdapter(Protocol):
+    """A Python plant as the loop calls it (``cdsim._PlantAdapter``): packed samples out (the
+    ``SAMPLE_LAYOUT`` values, then ``points`` × ``POINT_LAYOUT``), a packed command in."""
+
+    def reset(self) -> bytes: ...
+    def advance(self, command: bytes, dt: float) -> bytes: ...
+
+class Kinematics:
+    def __init__(self, path: str, overrides: Optional[str] = None) -> None: ...
+    @property
+    def q0(self) -> bytes: ...
+    def frames(self, q: bytes) -> bytes: ...
+
 def run(
     path: str,
     overrides: Optional[str] = None,
     controller: Optional[Callable[[bytes], Tuple[bytes, Optional[Diagnostics]]]] = None,
     record: Optional[str] = None,
-    plant: str = "physics",
+    plant: Union[str, PlantAdapter] = "physics",
     summary: Optional[str] = None,
 ) -> str: ...
 
 class Sim:
     def __init__(
-        self, path: str, plant: str = "physics", overrides: Optional[str] = None, record: Optional[str] = None
+        self,
+        path: str,
+        plant: Union[str, PlantAdapter] = "physics",
+        overrides: Optional[str] = None,
+        record: Optional[str] = None,
     ) -> None: ...
     @property
     def dt(self) -> float: ...

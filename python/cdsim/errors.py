@@ -12,13 +12,18 @@ still catches it.
 - :class:`RunStopped` (``RuntimeError``): the run stopped before its end (the simulation
   diverged, a controller failed); ``.summary`` is the summary so far and ``.stop`` how it ended.
 - :class:`OutputError` (``ValueError``): the recording or the summary could not be written.
+- :class:`PlantError` (``ValueError``): a plant written in Python (:class:`cdsim.Plant`) failed
+  or returned a malformed sample at its ``reset()``; during a run the same message is the cause
+  of the :class:`RunStopped` that ends it.
 """
 
 from __future__ import annotations
 
 from typing import Any, Optional
 
-__all__ = ["Error", "ScenarioError", "CommandError", "StateError", "RunStopped", "OutputError"]
+__all__ = [
+    "Error", "ScenarioError", "CommandError", "StateError", "RunStopped", "OutputError", "PlantError",
+]
 
 
 class Error(Exception):
@@ -39,6 +44,11 @@ class StateError(Error, RuntimeError):
 
 class OutputError(Error, ValueError):
     """A file cdsim writes (the recording, the summary) could not be written."""
+
+
+class PlantError(Error, ValueError):
+    """A plant written in Python failed, or its sample was not one; the message names the call,
+    the time and the field."""
 
 
 class RunStopped(Error, RuntimeError):

@@ -10,17 +10,18 @@ arm B's 7.
 
 from __future__ import annotations
 
-from typing import Any, List, Literal, Optional, Tuple, TypedDict, Union
+from typing import Any, List, Literal, Optional, Protocol, Tuple, TypedDict, Union, runtime_checkable
 
 import numpy as np
 
 __all__ = [
-    "Plant", "Mode", "StopKind", "Observation", "Command", "Divergence", "Stop", "TimeSeries", "Collision",
+    "PlantName", "Plant", "Sample", "Mode", "StopKind", "Observation", "Command", "Divergence", "Stop", "TimeSeries", "Collision",
     "Summary",
 ]
 
-#: The plant a run simulates.
-Plant = Literal["physics", "kinematic"]
+#: The plant a run simulates (the summary's ``plant``): ``external`` is a :class:`Plant`
+#: written in Python.
+PlantName = Literal["physics", "kinematic", "external"]
 #: The paper's controller's mode.
 Mode = Literal["cds_cms", "cms_only", "fixed"]
 #: How a run ended.
@@ -46,6 +47,46 @@ class Observation(TypedDict):
     inserted: bool
     jammed: bool
     done: bool
+
+
+class _SampleRequired(TypedDict):
+    t: float
+    q: np.ndarray
+    qdot: np.ndarray
+    T_world_obj: np.ndarray
+    T_world_tool: np.ndarray
+
+
+class Sample(_SampleRequired, total=False):
+    """What a :class:`Plant` measured after its step (at ``t``, s; 0 at ``reset()``): ``q``,
+    ``qdot`` (14,), ``T_world_obj``, ``T_world_tool`` (4, 4). A plant with contact sensing adds
+    ``wrench`` (6,: force then torque on the peg, N and N·m, in the F/T sensor's frame about its
+    origin) and ``T_world_sensor`` (4, 4), and may add the contact points on the peg, world
+    frame: ``contact_points``, ``contact_normals`` (unit, from the hole into the peg),
+    ``contact_forces`` (on the peg, N), each (k, 3), and ``contact_penetrations`` (k,, m ≥ 0)."""
+
+    wrench: Optional[np.ndarray]
+    T_world_sensor: np.ndarray
+    contact_points: np.ndarray
+    contact_normals: np.ndarray
+    contact_forces: np.ndarray
+    contact_penetrations: np.ndarray
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """A plant written in Python, run by :func:`cdsim.run` and :class:`cdsim.Sim` under the same
+    loop, events, metrics, summary and recording as the Rust plants: ``reset()`` puts it at its
+    start and returns the first :class:`Sample` (``t`` = 0); ``advance(command, dt)`` realises
+    one control tick's :class:`Command` (the joint-impedance interface: ``q_cmd``, ``qdot_cmd``,
+    ``k_joint``, ``tau_ff``, ``damping``, ζ per joint or ``None``) for ``dt`` seconds and
+    returns the sample after it. A sample of the wrong shape, a NaN, a pose that is not rigid or
+    a time that is not the loop's ends the run (:class:`cdsim.RunStopped`) naming the field and
+    the time; the summary and the recording so far are kept."""
+
+    def reset(self) -> Sample: ...
+
+    def advance(self, command: Command, dt: float) -> Sample: ...
 
 
 class _CommandRequired(TypedDict):
@@ -134,7 +175,7 @@ class _SummaryRequired(TypedDict):
     controller: str
     mode: Optional[Mode]
     controller_parameters: Any
-    plant: Plant
+    plant: PlantName
     duration_s: float
     control_rate_hz: float
     e_K_initial: Optional[float]

@@ -18,6 +18,8 @@ pub enum Kind {
     RunStopped,
     /// A file that could not be written: the recording, the summary (`ValueError`, as before).
     Output,
+    /// A plant written in Python that failed or returned a malformed sample (`ValueError`).
+    Plant,
 }
 
 impl Kind {
@@ -28,6 +30,7 @@ impl Kind {
             Kind::State => "StateError",
             Kind::RunStopped => "RunStopped",
             Kind::Output => "OutputError",
+            Kind::Plant => "PlantError",
         }
     }
 }
@@ -46,7 +49,9 @@ pub fn raise(kind: Kind, message: impl std::fmt::Display) -> PyErr {
                 Err(e) => e,
             },
             Err(_) => match kind {
-                Kind::Scenario | Kind::Command | Kind::Output => PyValueError::new_err(message),
+                Kind::Scenario | Kind::Command | Kind::Output | Kind::Plant => {
+                    PyValueError::new_err(message)
+                }
                 Kind::State | Kind::RunStopped => PyRuntimeError::new_err(message),
             },
         }
@@ -79,6 +84,7 @@ pub fn of(e: cdsim::Error) -> PyErr {
             raise(Kind::Output, e)
         }
         E::Command(_) => raise(Kind::Command, e),
+        E::Plant(_) => raise(Kind::Plant, e),
         _ => raise(Kind::Scenario, e),
     }
 }

@@ -114,8 +114,58 @@ pub const CMD: Layout = Layout(&[
     field("damping", 14),
 ]);
 
+/// What a plant written in Python returns (`cdsim.Plant`): the time after its step (s), the
+/// measured state, the poses (row-major 4×4) and, when `has_contact` is 1.0, the F/T sensor's
+/// wrench `[f; τ]` (N, N·m) in the sensor frame about its origin and the sensor's pose; then
+/// `points` contact points on the peg of [`POINT`]'s values each.
+pub const SAMPLE: Layout = Layout(&[
+    field("t", 1),
+    field("q", 14),
+    field("qdot", 14),
+    field("T_world_obj", 16),
+    field("T_world_tool", 16),
+    field("has_contact", 1),
+    field("wrench", 6),
+    field("T_world_sensor", 16),
+    field("points", 1),
+]);
+
+/// One contact point on the peg (world frame): where, the unit normal from the hole into the
+/// peg, the force on the peg (N, friction included), how deep it is (m, ≥ 0).
+pub const POINT: Layout = Layout(&[
+    field("point", 3),
+    field("normal", 3),
+    field("force", 3),
+    field("penetration", 1),
+]);
+
 pub const OBS_LEN: usize = OBS.len();
 pub const CMD_LEN: usize = CMD.len();
+pub const SAMPLE_LEN: usize = SAMPLE.len();
+pub const POINT_LEN: usize = POINT.len();
+
+/// The sample's fields, by name.
+pub mod sample {
+    use super::{Range, SAMPLE};
+    pub const T: usize = SAMPLE.range("t").start;
+    pub const Q: Range<usize> = SAMPLE.range("q");
+    pub const QDOT: Range<usize> = SAMPLE.range("qdot");
+    pub const T_WORLD_OBJ: Range<usize> = SAMPLE.range("T_world_obj");
+    pub const T_WORLD_TOOL: Range<usize> = SAMPLE.range("T_world_tool");
+    pub const HAS_CONTACT: usize = SAMPLE.range("has_contact").start;
+    pub const WRENCH: Range<usize> = SAMPLE.range("wrench");
+    pub const T_WORLD_SENSOR: Range<usize> = SAMPLE.range("T_world_sensor");
+    pub const POINTS: usize = SAMPLE.range("points").start;
+}
+
+/// A contact point's fields, by name.
+pub mod point {
+    use super::Range;
+    pub const POINT: Range<usize> = super::POINT.range("point");
+    pub const NORMAL: Range<usize> = super::POINT.range("normal");
+    pub const FORCE: Range<usize> = super::POINT.range("force");
+    pub const PENETRATION: usize = super::POINT.range("penetration").start;
+}
 
 /// The observation's fields, by name.
 pub mod obs {

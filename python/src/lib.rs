@@ -6,7 +6,7 @@
 //! (`python/cdsim/__init__.py`) turns them into NumPy arrays and back; it checks shapes, this
 //! side checks values ([`cdsim_controller::interface::JointCommand::check`]). Errors become the
 //! package's exceptions ([`errors`]). The modules: [`layout`], [`errors`], [`controllers`],
-//! [`sim`] (`run`, `Sim`), [`batch`] (`SimBatch`), [`env`] (the
+//! [`sim`] (`run`, `Sim`), [`plant`] (a plant written in Python), [`batch`] (`SimBatch`), [`env`] (the
 //! Gymnasium environments), [`paper`] (`PaperController`), [`assets`] (the shipped files).
 //!
 //! A run is stepped on the calling thread ([`RunJob::start`], one [`Running::tick`] at a time),
@@ -21,6 +21,7 @@ mod env;
 mod errors;
 mod layout;
 mod paper;
+mod plant;
 mod sim;
 
 use cdsim::Scenario;
@@ -64,10 +65,15 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::EnvBatch>()?;
     m.add_class::<paper::PaperController>()?;
     m.add_class::<controllers::Diagnostics>()?;
+    m.add_class::<plant::Kinematics>()?;
     m.add("OBS_LAYOUT", layout::OBS.table())?;
     m.add("OBS_LEN", layout::OBS_LEN)?;
     m.add("CMD_LAYOUT", layout::CMD.table())?;
     m.add("CMD_LEN", layout::CMD_LEN)?;
+    m.add("SAMPLE_LAYOUT", layout::SAMPLE.table())?;
+    m.add("SAMPLE_LEN", layout::SAMPLE_LEN)?;
+    m.add("POINT_LAYOUT", layout::POINT.table())?;
+    m.add("POINT_LEN", layout::POINT_LEN)?;
     m.add("ASSETS", assets::ASSETS.to_vec())?;
     m.add("VERSION", cdsim::studies::sweep::binary_version())?;
     Ok(())

@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 use cdsim::Scenario;
 use cdsim::error::Signal;
 use cdsim::run::runner::Running;
-use cdsim::run::{PlantKind, RunJob, Summary};
+use cdsim::run::{RunJob, Summary};
 use cdsim_controller::CellVector;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -20,8 +20,11 @@ use crate::{effort_limits, load, plant_kind, summary_json};
 /// Ticks run between two looks at Python's signals in [`run`] (about 20 ms of physics).
 const TICKS_PER_CHECK: u32 = 64;
 
-fn job(plant: PlantKind, record: Option<PathBuf>, summary: Option<PathBuf>) -> RunJob<'static> {
-    let mut job = RunJob::new(plant);
+fn job(
+    mut job: RunJob<'static>,
+    record: Option<PathBuf>,
+    summary: Option<PathBuf>,
+) -> RunJob<'static> {
     if let Some(p) = record {
         job = job.recording(p);
     }
@@ -33,22 +36,23 @@ fn job(plant: PlantKind, record: Option<PathBuf>, summary: Option<PathBuf>) -> R
 
 /// `cdsim run`: the scenario at `path` with `overrides` (JSON), the scenario's own controller or
 /// `controller` (a callable `obs bytes → (command bytes, diagnostics or None)`), a recording at
-/// `record`; returns the summary as JSON. A controller that raises ends the run; its exception
+/// `record`, on `plant` (`"physics"`, `"kinematic"`, or a Python plant's adapter,
+/// [`crate::plant`]); returns the summary as JSON. A controller that raises ends the run; its exception
 /// is raised with the summary JSON as its `summary` attribute. Ctrl-C ends the run at that tick
 /// and raises `KeyboardInterrupt`, likewise with the summary.
 #[pyfunction]
-#[pyo3(signature = (path, overrides=None, controller=None, record=None, plant="physics", summary=None))]
+#[pyo3(signature = (path, overrides=None, controller=None, record=None, plant=None, summary=None))]
 pub fn run(
     py: Python<'_>,
     path: &str,
     overrides: Option<&str>,
     controller: Option<Py<PyAny>>,
     record: Option<PathBuf>,
-    plant: &str,
+    plant: Option<&Bound<'_, PyAny>>,
     summary: Option<PathBuf>,
 ) -> PyResult<String> {
     let scenario = load(path, overrides)?;
-    let mut job = job(plant_kind(plant)?, record, summary);
+    let mut job = job(crate::plant::job(py, plant)?, record, summary);
     let error: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
     let next_obs = Arc::new(Mutex::new(Vec::new()));
     let callback = controller.is_some();
@@ -107,7 +111,8 @@ pub fn run(
 #[pyclass(unsendable, module = "cdsim._native")]
 pub struct Sim {
     scenario: Scenario,
-    plant: PlantKind,
+    /// `"physics"`, `"kinematic"` or a Python plant's adapter.
+    plant: Py<PyAny>,
     record: Option<PathBuf>,
     effort_limits: CellVector,
     running: Option<Running<'static>>,
@@ -123,17 +128,25 @@ pub struct Sim {
 #[pymethods]
 impl Sim {
     #[new]
-    #[pyo3(signature = (path, plant="physics", overrides=None, record=None))]
+    #[pyo3(signature = (path, plant=None, overrides=None, record=None))]
     fn new(
+        py: Python<'_>,
         path: &str,
-        plant: &str,
+        plant: Option<&Bound<'_, PyAny>>,
         overrides: Option<&str>,
         record: Option<PathBuf>,
     ) -> PyResult<Self> {
         let scenario = load(path, overrides)?;
+        let plant = match plant {
+            Some(p) => p.clone().unbind(),
+            None => "physics".into_pyobject(py)?.into_any().unbind(),
+        };
+        if let Ok(name) = plant.extract::<String>(py) {
+            plant_kind(&name)?;
+        }
         Ok(Self {
             effort_limits: effort_limits(&scenario),
-            plant: plant_kind(plant)?,
+            plant,
             observer: Observation::new(&scenario),
             scenario,
             record,
@@ -183,7 +196,8 @@ impl Sim {
         self.ended = false;
         self.slot = Slot::default();
         self.observer = Observation::new(&self.scenario);
-        let mut job = job(self.plant, self.record.clone(), None);
+        let base = crate::plant::job(py, Some(self.plant.bind(py)))?;
+        let mut job = job(base, self.record.clone(), None);
         job.controller = Some(Box::new(SlotController {
             slot: self.slot.clone(),
             diagnostics: None,

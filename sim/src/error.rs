@@ -68,6 +68,10 @@ pub enum Error {
     /// beyond the effort limit, …); the message names the joint and the value.
     #[error("the command was refused: {0}")]
     Command(String),
+    /// A plant the caller wrote ([`crate::run::RunJob::with_plant`]) failed, or returned a
+    /// sample that is not one; the message names the field.
+    #[error("{0}")]
+    Plant(String),
     /// A plot or figure could not be drawn or written.
     #[error("{path}: plot: {message}")]
     Plot { path: PathBuf, message: String },

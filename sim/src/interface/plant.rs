@@ -20,6 +20,9 @@ pub enum PlantKind {
     /// The rapier cell: joint impedance, contacts, F/T sensor.
     #[default]
     Physics,
+    /// A plant the caller built ([`crate::run::RunJob::with_plant`]): one written in Python,
+    /// or another engine.
+    External,
 }
 
 impl PlantKind {
@@ -28,6 +31,7 @@ impl PlantKind {
         match self {
             PlantKind::Kinematic => "kinematic",
             PlantKind::Physics => "physics",
+            PlantKind::External => "external",
         }
     }
 }

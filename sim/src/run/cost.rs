@@ -68,7 +68,8 @@ impl RunCost {
             .ceil()
             .max(0.0) as u64;
         let (physics_steps, block_pieces) = match plant {
-            PlantKind::Kinematic => (0, 0),
+            // What a caller's plant costs is the caller's to know.
+            PlantKind::Kinematic | PlantKind::External => (0, 0),
             PlantKind::Physics => (
                 ticks.saturating_mul(spec.physics.substeps.max(1) as u64),
                 scene::hole_pieces(&spec.peg, &spec.hole, spec.object.hole_axis.index()).len(),

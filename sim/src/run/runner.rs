@@ -40,6 +40,9 @@ use crate::scenario::loaded::Scenario;
 /// methods below (or a struct literal with `..Default::default()`), then [`RunJob::execute`].
 pub struct RunJob<'a> {
     pub plant: PlantKind,
+    /// The plant itself, built by the caller ([`Self::with_plant`]); `None`: one of `plant`'s
+    /// kind at the scenario's start.
+    pub plant_object: Option<Box<dyn Plant + 'a>>,
     /// The paper's controller's mode (default: the scenario's); every controller starts from the
     /// start stiffness of this mode.
     pub mode: Option<Mode>,
@@ -72,6 +75,7 @@ impl Default for RunJob<'_> {
     fn default() -> Self {
         Self {
             plant: PlantKind::Physics,
+            plant_object: None,
             mode: None,
             controller: None,
             registry: None,
@@ -106,6 +110,13 @@ impl<'a> RunJob<'a> {
     /// `controller` instead of the paper's.
     pub fn controller(mut self, controller: impl Controller + Send + 'a) -> Self {
         self.controller = Some(Box::new(controller));
+        self
+    }
+
+    /// `plant`, already at its start (its [`Plant::sample`]), instead of one the job builds.
+    pub fn with_plant(mut self, plant: Box<dyn Plant + 'a>) -> Self {
+        self.plant = plant.kind();
+        self.plant_object = Some(plant);
         self
     }
 
@@ -291,7 +302,10 @@ impl<'a> RunJob<'a> {
                 self.recorder,
             )?),
         };
-        let plant = build_plant(self.plant, &run)?;
+        let plant = match self.plant_object {
+            Some(p) => p,
+            None => build_plant(self.plant, &run)?,
+        };
         let progress = self.progress.then(|| Progress::new(run.steps));
         let interrupt = match self.interrupt {
             Some(i) => Some(i),
@@ -319,7 +333,7 @@ impl<'a> RunJob<'a> {
 /// `Send`: a batch of runs is stepped on a thread pool, each run on one thread at a time.
 pub struct Running<'a> {
     run: Run,
-    plant: Box<dyn Plant>,
+    plant: Box<dyn Plant + 'a>,
     controller: Box<dyn Controller + Send + 'a>,
     watchers: Watchers<'a>,
     summary: Option<PathBuf>,
@@ -425,6 +439,11 @@ pub fn build_plant(kind: PlantKind, run: &Run) -> Result<Box<dyn Plant>> {
     Ok(match kind {
         PlantKind::Kinematic => Box::new(KinematicPlant::new(run.cell.clone(), run.q0)),
         PlantKind::Physics => Box::new(PhysicsPlant::new(&run.scenario, &run.cell, &run.q0)?),
+        PlantKind::External => {
+            return Err(Error::Plant(
+                "an external plant is the caller's to build (RunJob::with_plant)".into(),
+            ));
+        }
     })
 }
 
