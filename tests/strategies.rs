@@ -93,4 +93,16 @@ fn spiral_search_parameters_are_checked_by_name() {
             "{e}"
         );
     }
+    // The paper's own kind has no sub-table: `controller.cds.mode` would be read by nobody.
+    let s = cdsim_suite::edit(&s, &[("controller.cds.mode", "fixed".into())]);
+    let e = RunJob::new(PlantKind::Kinematic)
+        .execute(&s)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("hole_z.toml")
+            && e.contains("controller.cds.mode")
+            && e.contains("(controller.mode)"),
+        "{e}"
+    );
 }

@@ -261,3 +261,54 @@ impl Kinematics {
         Ok(PyBytes::new(py, &crate::layout::packed(&out)))
     }
 }
+
+/// What a plant in another engine needs of a scenario (with `overrides`), as JSON: `inspect`,
+/// the report of `cdsim inspect --json` at the run's start (poses, the contact geometry, the
+/// joint stiffness); `physics`, the scenario's `[physics]`, and `contact_frequency_hz`, the
+/// contact softness it resolves to; `dt`, the control tick (s); `arms`, each arm's URDF (an
+/// absolute path), base and flange link.
+#[pyfunction]
+#[pyo3(signature = (path, overrides=None))]
+pub fn cell_description(path: &str, overrides: Option<&str>) -> PyResult<String> {
+    let scenario = crate::load(path, overrides)?;
+    let inspect = cdsim::studies::inspect::InspectReport::of(&scenario, &Default::default())
+        .map_err(crate::errors::of)?;
+    let s = scenario.spec();
+    let arms: Vec<_> = [&s.arm_a, &s.arm_b]
+        .into_iter()
+        .zip(&scenario.arms)
+        .map(|(arm, model)| {
+            let (_, base, flange) = arm.robot(&s.cell);
+            serde_json::json!({
+                "urdf": model.urdf_path,
+                "base_link": base,
+                "flange_link": flange,
+            })
+        })
+        .collect();
+    let out = serde_json::json!({
+        "inspect": inspect,
+        "physics": s.physics,
+        "contact_frequency_hz": s.physics.contact_frequency(&s.hole),
+        "dt": s.controller.cds.dt(),
+        "arms": arms,
+    });
+    Ok(out.to_string())
+}
+
+/// `cdsim probe-stiffness` of a scenario (with `overrides`) at `at_time` in the physics, as
+/// JSON: the frozen posture and joint stiffness, the fitted `K_meas` and Eq. 3's `K_c`.
+#[pyfunction]
+#[pyo3(signature = (path, at_time, overrides=None))]
+pub fn probe_stiffness(
+    py: Python<'_>,
+    path: &str,
+    at_time: f64,
+    overrides: Option<&str>,
+) -> PyResult<String> {
+    let scenario = crate::load(path, overrides)?;
+    let r = py
+        .detach(|| cdsim::studies::probe::probe_stiffness(&scenario, at_time, &Default::default()))
+        .map_err(crate::errors::of)?;
+    serde_json::to_string(&r).map_err(|e| crate::errors::raise(crate::errors::Kind::Output, e))
+}

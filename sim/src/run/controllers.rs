@@ -39,16 +39,23 @@ impl Default for Registry {
 }
 
 fn paper(scenario: &Scenario, params: &toml::Table) -> Result<Box<dyn Controller + Send>> {
-    if let Some(key) = params.keys().next() {
-        return Err(Error::Parse {
+    no_paper_table(scenario, params)?;
+    Ok(Box::new(PaperController::new(scenario, None)?))
+}
+
+/// A `[controller.cds]` table is refused: the paper's controller's fields live in
+/// `[controller]` itself, so `controller.cds.mode` would otherwise be read by nobody.
+fn no_paper_table(scenario: &Scenario, params: &toml::Table) -> Result<()> {
+    match params.keys().next() {
+        None => Ok(()),
+        Some(key) => Err(Error::Parse {
             path: scenario.path.clone(),
             message: format!(
-                "controller.{}.{key}: the paper's controller takes its parameters in [controller] itself",
+                "controller.{}.{key}: the paper's controller takes its parameters in [controller] itself (controller.{key})",
                 PaperController::NAME
             ),
-        });
+        }),
     }
-    Ok(Box::new(PaperController::new(scenario, None)?))
 }
 
 /// `kind = "spiral_search"`: [`SpiralSearch`] with `[controller.spiral_search]`'s thresholds,
@@ -183,6 +190,8 @@ impl Registry {
         self.check(scenario)?;
         let spec = &scenario.spec().controller;
         if spec.kind == PaperController::NAME {
+            let empty = toml::Table::new();
+            no_paper_table(scenario, spec.params.get(&spec.kind).unwrap_or(&empty))?;
             return Ok(Box::new(PaperController::new(scenario, mode)?));
         }
         if mode.is_some() {

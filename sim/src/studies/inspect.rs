@@ -120,6 +120,10 @@ pub struct Geometry {
     pub peg: PegGeometry,
     /// The block's cuboids on arm A's flange.
     pub block: Vec<BoxGeometry>,
+    /// The F/T sensor's measuring face on arm B's flange (the peg's base, axes of Σ_T): where
+    /// the physics reads the wrench on the peg.
+    #[serde(rename = "T_flange_sensor")]
+    pub t_flange_sensor: Vec<Vec<f64>>,
     /// Densities, kg/m³.
     pub peg_density: f64,
     pub block_density: f64,
@@ -188,9 +192,12 @@ impl Geometry {
                 t_flange_box: homogeneous(&(t_flange_obj * p.pose)),
             })
             .collect();
+        let t_flange_sensor =
+            cell.t_flange_tool * nalgebra::Translation3::new(0.0, 0.0, -s.peg.length);
         Self {
             peg,
             block,
+            t_flange_sensor: homogeneous(&t_flange_sensor),
             peg_density: s.peg.density,
             block_density: s.hole.density,
             friction: s.physics.friction,
