@@ -259,6 +259,43 @@ const CHANGES: &[Change] = &[
     change("hole.segments", "16", World),
     change("hole.chamfer", "0.0015", World),
     change("hole.density", "7850.0", World),
+    // [sensors]: the summary keeps each channel's rms error, so every field shows there.
+    Change {
+        field: "sensors.seed",
+        value: "3",
+        probe: Kinematic,
+        context: &[("sensors.joint_angle.noise", "1e-4")],
+    },
+    change("sensors.joint_angle.noise", "1e-3", Kinematic),
+    change("sensors.joint_angle.bias", "1e-3", Kinematic),
+    change("sensors.joint_angle.drift", "1e-3", Kinematic),
+    change("sensors.joint_angle.quantum", "1e-3", Kinematic),
+    change("sensors.joint_angle.cutoff_hz", "20.0", Kinematic),
+    change("sensors.joint_velocity.noise", "1e-3", Kinematic),
+    change("sensors.joint_velocity.bias", "1e-3", Kinematic),
+    change("sensors.joint_velocity.drift", "1e-3", Kinematic),
+    change("sensors.joint_velocity.quantum", "1e-3", Kinematic),
+    change("sensors.joint_velocity.cutoff_hz", "20.0", Kinematic),
+    change("sensors.force.noise", "1e-3", Physics),
+    change("sensors.force.bias", "1e-3", Physics),
+    change("sensors.force.drift", "1e-3", Physics),
+    change("sensors.force.quantum", "1e-3", Physics),
+    Change {
+        field: "sensors.force.cutoff_hz",
+        value: "20.0",
+        probe: Physics,
+        context: &[("sensors.force.noise", "0.1")],
+    },
+    change("sensors.torque.noise", "1e-3", Physics),
+    change("sensors.torque.bias", "1e-3", Physics),
+    change("sensors.torque.drift", "1e-3", Physics),
+    change("sensors.torque.quantum", "1e-3", Physics),
+    Change {
+        field: "sensors.torque.cutoff_hz",
+        value: "20.0",
+        probe: Physics,
+        context: &[("sensors.torque.noise", "0.1")],
+    },
 ];
 
 fn root() -> PathBuf {

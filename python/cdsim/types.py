@@ -15,7 +15,7 @@ from typing import Any, List, Literal, Optional, Protocol, Tuple, TypedDict, Uni
 import numpy as np
 
 __all__ = [
-    "PlantName", "Plant", "Sample", "Mode", "StopKind", "Observation", "Command", "Divergence", "Stop", "TimeSeries", "Collision",
+    "PlantName", "Plant", "Sample", "SensorErrors", "Mode", "StopKind", "Observation", "Command", "Divergence", "Stop", "TimeSeries", "Collision",
     "Summary",
 ]
 
@@ -209,11 +209,22 @@ class _SummaryRequired(TypedDict):
     timing: Timing
 
 
+class SensorErrors(TypedDict):
+    """The summary's ``sensor_error_rms``: reading − truth per channel, root mean square."""
+
+    joint_angle_rad: float
+    joint_velocity_rad_s: float
+    force_n: Optional[float]
+    torque_nm: Optional[float]
+
+
 class Summary(_SummaryRequired, total=False):
     """The run summary: the keys above always; the common mode stiffnesses and the joint-limit
-    share for a controller that reports them; the insertion metrics on the physics plant."""
+    share for a controller that reports them; the sensors' errors with ``[sensors]``; the
+    insertion metrics on the physics plant."""
 
     k_cms_initial: List[float]
+    sensor_error_rms: SensorErrors
     k_cms_final: List[float]
     joint_limit_active_fraction: float
     success: bool

@@ -97,6 +97,10 @@ pub struct Summary {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_limit_active_fraction: Option<f64>,
     pub steps: u64,
+    /// With `[sensors]`: how far the controller's measurement was from the plant's truth, the
+    /// root mean square over the ticks and components of each channel; absent with exact sensors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_error_rms: Option<SensorErrors>,
     /// Degradations the run went through (each once, with its first time).
     pub warnings: Vec<String>,
     /// How the run ended; a run that stopped early is summarised up to that point. Written with
@@ -112,6 +116,16 @@ pub struct Summary {
     #[serde(flatten, skip_serializing_if = "Option::is_none", default)]
     pub physics: Option<InsertionSummary>,
     pub timing: Timing,
+}
+
+/// [`Summary::sensor_error_rms`]: measured − true, per channel (SI units of the channel).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SensorErrors {
+    pub joint_angle_rad: f64,
+    pub joint_velocity_rad_s: f64,
+    /// Absent on a plant without an F/T sensor.
+    pub force_n: Option<f64>,
+    pub torque_nm: Option<f64>,
 }
 
 impl Summary {
@@ -446,6 +460,7 @@ impl Summary {
             max_joint_excursion_rad: m.commanded.max().into_iter().fold(0.0, f64::max),
             joint_limit_active_fraction: m.limit_active_fraction(),
             steps: m.steps,
+            sensor_error_rms: None,
             warnings: info
                 .model_warnings
                 .iter()

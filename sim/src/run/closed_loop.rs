@@ -74,6 +74,8 @@ pub struct LoopState {
     reports: Vec<(&'static str, f64)>,
     name: String,
     measured: Sample,
+    /// What the controller reads of `measured` (`[sensors]`).
+    sensors: super::sensors::Sensors,
     tip: Option<TipState>,
     plant_kind: PlantKind,
     started: Instant,
@@ -224,6 +226,7 @@ impl Run {
             reports: Vec::new(),
             name: controller.name().to_owned(),
             measured: start.clone(),
+            sensors: super::sensors::Sensors::new(&self.scenario.spec().sensors, self.dt()),
             tip: None,
             plant_kind: plant.kind(),
             started: Instant::now(),
@@ -271,7 +274,9 @@ impl Run {
             during,
             cause,
         };
-        let command = tick_guarded(controller, &s.measured.measurement(t_control))
+        let mut measurement = s.measured.measurement(t_control);
+        s.sensors.read(&mut measurement);
+        let command = tick_guarded(controller, &measurement)
             .and_then(|c| c.check(&self.effort_limits).map(|()| c))
             .map_err(|e| failed(Stage::Controller, e.to_string()))?;
         let out = TickOutput {
@@ -382,6 +387,7 @@ impl Run {
         if summary.k_cms_initial.is_none() && summary.k_cms_final.is_some() {
             summary.k_cms_initial = Some(self.k_cms0);
         }
+        summary.sensor_error_rms = s.sensors.errors();
         if let Some(what) = plant.ignores().filter(|_| s.asked_ignored) {
             summary
                 .warnings

@@ -1,7 +1,8 @@
 //! The composition root of a run: [`runner`] builds a plant ([`kinematic`] or the physics), a
 //! controller (chosen by kind from a [`controllers::Registry`]; [`paper`] is the paper's), the
 //! recorder and the observers ([`progress`], [`interrupt`], the [`cost`] limit) from a scenario,
-//! and [`closed_loop`] runs them tick by tick. The contracts they meet in are in
+//! and [`closed_loop`] runs them tick by tick, the controller reading the plant through the
+//! scenario's [`sensors`]. The contracts they meet in are in
 //! [`crate::interface`]; the summary is [`crate::metrics::summary`].
 
 pub mod closed_loop;
@@ -12,6 +13,7 @@ pub mod kinematic;
 pub mod paper;
 pub mod progress;
 pub mod runner;
+pub mod sensors;
 
 pub use crate::interface::{Observer, Plant, PlantKind, Sample, Stop, Tick};
 pub use crate::metrics::Summary;

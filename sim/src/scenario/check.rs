@@ -6,8 +6,8 @@ use cdsim_controller::controller::ControllerConfig;
 use cdsim_controller::{ARM_DOF, CellVector, Error, Matrix6, Result, Vector6, validate};
 
 use super::tables::{
-    ArmSpec, HoleSpec, PegSpec, PegTip, PhysicsSpec, PoseSpec, ScenarioSpec, Section,
-    StiffnessSpec, TaskSpec,
+    ArmSpec, ChannelSpec, HoleSpec, PegSpec, PegTip, PhysicsSpec, PoseSpec, ScenarioSpec, Section,
+    SensorsSpec, StiffnessSpec, TaskSpec,
 };
 
 fn invalid(field: &str, message: String) -> Error {
@@ -59,6 +59,7 @@ impl ScenarioSpec {
         self.stiffness.matrix()?;
         self.task.check(self.controller.cds.rate_hz)?;
         self.physics.check()?;
+        self.sensors.check(self.controller.cds.rate_hz)?;
         check_geometry(&self.peg, &self.hole)?;
         // A stroke that ends short of the completion depth can never succeed.
         let needed = super::tables::COMPLETE_DEPTH_SHARE * self.hole.depth;
@@ -85,6 +86,47 @@ impl ScenarioSpec {
                 k(&self.arm_b, i - ARM_DOF)
             }
         })
+    }
+}
+
+impl SensorsSpec {
+    fn check(&self, rate_hz: f64) -> Result<()> {
+        for (name, c) in [
+            ("joint_angle", &self.joint_angle),
+            ("joint_velocity", &self.joint_velocity),
+            ("force", &self.force),
+            ("torque", &self.torque),
+        ] {
+            c.check(&format!("sensors.{name}"), rate_hz)?;
+        }
+        Ok(())
+    }
+}
+
+impl ChannelSpec {
+    fn check(&self, table: &str, rate_hz: f64) -> Result<()> {
+        for (field, v) in [
+            ("noise", self.noise),
+            ("bias", self.bias),
+            ("drift", self.drift),
+            ("quantum", self.quantum),
+        ] {
+            non_negative(&format!("{table}.{field}"), v)?;
+        }
+        if let Some(f) = self.cutoff_hz {
+            positive(&format!("{table}.cutoff_hz"), f)?;
+            // A cut-off at or above Nyquist is no filter the control rate can realise.
+            if f >= 0.5 * rate_hz {
+                return Err(invalid(
+                    &format!("{table}.cutoff_hz"),
+                    format!(
+                        "= {f} Hz: must be below half the control rate ({} Hz)",
+                        0.5 * rate_hz
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

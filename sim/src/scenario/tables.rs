@@ -343,6 +343,69 @@ impl PhysicsSpec {
     }
 }
 
+/// `[sensors]`: each channel of the controller's measurement as a robot's sensor reports it. A
+/// channel's reading is `quantise(lowpass(x + b + w(t) + n))`: x the plant's true value, b a
+/// constant bias per component drawn once from N(0, `bias`²), w a random walk whose increments
+/// over dt are N(0, `drift`² dt), n white noise N(0, `noise`²) per control tick, the first-order
+/// low-pass of cut-off `cutoff_hz` (none without it), and rounding to a multiple of `quantum` (none
+/// at 0). Every draw comes from one generator seeded with `seed`: the same scenario and seed give
+/// the same numbers. All zero (the default) is the exact value, bit for bit.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorsSpec {
+    /// Seed of the sensors' generator.
+    pub seed: u64,
+    /// Joint angles, rad.
+    pub joint_angle: ChannelSpec,
+    /// Joint velocities, rad/s.
+    pub joint_velocity: ChannelSpec,
+    /// The F/T sensor's force, N (each axis of the sensor's frame).
+    pub force: ChannelSpec,
+    /// The F/T sensor's torque, N·m.
+    pub torque: ChannelSpec,
+}
+
+/// One channel of [`SensorsSpec`], in the channel's unit.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ChannelSpec {
+    /// Standard deviation of the white noise per control tick.
+    pub noise: f64,
+    /// Standard deviation of the constant bias drawn per component at the start.
+    pub bias: f64,
+    /// Random-walk drift: standard deviation of its increments per √s.
+    pub drift: f64,
+    /// Quantisation step (0: none).
+    pub quantum: f64,
+    /// First-order low-pass cut-off, Hz (none: unfiltered).
+    pub cutoff_hz: Option<f64>,
+}
+
+impl ChannelSpec {
+    /// True when the channel reports the exact value.
+    pub fn is_exact(&self) -> bool {
+        self.noise == 0.0
+            && self.bias == 0.0
+            && self.drift == 0.0
+            && self.quantum == 0.0
+            && self.cutoff_hz.is_none()
+    }
+}
+
+impl SensorsSpec {
+    /// True when every channel reports the exact value.
+    pub fn is_exact(&self) -> bool {
+        [
+            &self.joint_angle,
+            &self.joint_velocity,
+            &self.force,
+            &self.torque,
+        ]
+        .iter()
+        .all(|c| c.is_exact())
+    }
+}
+
 /// The end of the peg that enters the hole.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
@@ -499,6 +562,10 @@ pub struct ScenarioSpec {
     pub task: TaskSpec,
     #[serde(default)]
     pub physics: PhysicsSpec,
+    /// `[sensors]`: what the controller's measurement adds to the plant's true values (default:
+    /// nothing, the exact values).
+    #[serde(default)]
+    pub sensors: SensorsSpec,
     /// `[part]`: a named part that fills `[peg]` and `[hole]`.
     #[serde(default)]
     pub part: PartSpec,
