@@ -66,8 +66,11 @@ fn a_controller_that_steers_by_the_measured_posture_reads_its_noise() {
         RunJob::new(PlantKind::Physics).execute(&s).unwrap()
     };
     // The hole 2 mm off: the tip stalls on the face and the search runs.
-    let off = ("task.hole_position_error", cdsim_suite::array(&[0.002, 0.0]));
-    let exact = spiral(&[off.clone()]);
+    let off = (
+        "task.hole_position_error",
+        cdsim_suite::array(&[0.002, 0.0]),
+    );
+    let exact = spiral(std::slice::from_ref(&off));
     let noisy = spiral(&[off, ("sensors.joint_angle.noise", 1e-4.into())]);
     assert_ne!(exact.q_b_final, noisy.q_b_final);
 }
