@@ -156,7 +156,7 @@ impl Sensors {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::run::sensors::{ChannelSpec, Measurement, Sensors, SensorsSpec};
     use cdsim_controller::{CellVector, Vector6};
 
     fn held(t: f64) -> Measurement {
