@@ -229,8 +229,11 @@ def test_every_summary_key_is_typed_and_a_renamed_one_would_fail():
     from cdsim.types import Summary
 
     required, optional = set(Summary.__required_keys__), set(Summary.__optional_keys__)
-    physics = cdsim.run(scenario("hole_z"), overrides=SHORT)
+    # [sensors] add their errors: the physics plant with noisy sensors has every key.
+    physics = cdsim.run(scenario("hole_z"), overrides={**SHORT, "sensors.force.noise": 0.1})
     assert set(physics) == required | optional
+    assert set(physics["sensor_error_rms"]) == set(cdsim.types.SensorErrors.__annotations__)
+    assert "sensor_error_rms" not in cdsim.run(scenario("hole_z"), overrides=SHORT)
     kinematic = cdsim.run(scenario("hole_z"), overrides=SHORT, plant="kinematic")
     assert required <= set(kinematic) <= required | optional
     # A controller without common mode stiffnesses or task-priority state: those keys absent.
