@@ -104,16 +104,6 @@ def paper_run(job: tuple) -> dict:
     return row
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    if n == 0:
-        return (math.nan, math.nan)
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return (c - h, c + h)
-
-
 def paired(a: np.ndarray, b: np.ndarray, z: float = 1.96) -> tuple[float, float, float]:
     """Mean of b − a over paired cases with its normal 95 % interval."""
     d = b.astype(float) - a.astype(float)
@@ -223,8 +213,8 @@ def main() -> int:
         b = np.array([bool(r["success"]) for r in mu])
         per[s] = (a, b)
         n = len(a)
-        lo_a, hi_a = wilson(int(a.sum()), n)
-        lo_b, hi_b = wilson(int(b.sum()), n)
+        lo_a, hi_a = cdsim.wilson_interval(int(a.sum()), n)
+        lo_b, hi_b = cdsim.wilson_interval(int(b.sum()), n)
         d, lo, hi = paired(a, b)
 
         def med(rows, key):

@@ -30,7 +30,7 @@ import os
 import tempfile
 from os import PathLike, fspath
 from pathlib import Path as _FsPath
-from typing import Any, Callable, Literal, Mapping, Optional, Union
+from typing import Any, Callable, Literal, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -60,6 +60,7 @@ __all__ = [
     "assets_dir",
     "read_recording",
     "read_results",
+    "wilson_interval",
     "Error",
     "ScenarioError",
     "CommandError",
@@ -719,6 +720,12 @@ def read_recording(path: Path, *, index: str = "sim_time", contents: str = "/**"
     with rr.server.Server(host="127.0.0.1", datasets={"run": [fspath(path)]}) as server:
         dataset = server.client().get_dataset("run")
         return dataset.filter_contents([contents]).reader(index=index).to_arrow_table()
+
+
+def wilson_interval(k: int, n: int) -> Tuple[float, float]:
+    """The 95 % Wilson score interval of ``k`` successes in ``n`` trials (in [0, 1]), the one
+    ``cdsim plot`` draws."""
+    return _native.wilson_interval(int(k), int(n))
 
 
 def read_results(sweep_dir: Path):

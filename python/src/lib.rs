@@ -68,6 +68,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plant::Kinematics>()?;
     m.add_function(wrap_pyfunction!(plant::cell_description, m)?)?;
     m.add_function(wrap_pyfunction!(plant::probe_stiffness, m)?)?;
+    m.add_function(wrap_pyfunction!(plant::wilson_interval, m)?)?;
     m.add("OBS_LAYOUT", layout::OBS.table())?;
     m.add("OBS_LEN", layout::OBS_LEN)?;
     m.add("CMD_LAYOUT", layout::CMD.table())?;

@@ -312,3 +312,9 @@ pub fn probe_stiffness(
         .map_err(crate::errors::of)?;
     serde_json::to_string(&r).map_err(|e| crate::errors::raise(crate::errors::Kind::Output, e))
 }
+
+/// The 95 % Wilson score interval of `k` successes in `n` trials, as `cdsim plot` draws it.
+#[pyfunction]
+pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
+    cdsim::studies::plot::data::wilson(k, n)
+}

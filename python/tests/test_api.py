@@ -315,3 +315,11 @@ def test_a_missing_extra_names_the_extra(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "pandas", None)
     with pytest.raises(ModuleNotFoundError, match=r"\[results\] extra"):
         cdsim.read_results(tmp_path)
+
+
+def test_wilson_interval_is_the_textbook_one():
+    # 0 of 10: [0, z²/(n + z²)] = [0, 0.2775]; 5 of 10: symmetric about 0.5, [0.2366, 0.7634].
+    lo, hi = cdsim.wilson_interval(0, 10)
+    assert lo == 0.0 and abs(hi - 1.959964**2 / (10 + 1.959964**2)) < 1e-6
+    lo, hi = cdsim.wilson_interval(5, 10)
+    assert abs(lo + hi - 1.0) < 1e-12 and abs(lo - 0.2366) < 1e-4
