@@ -266,11 +266,9 @@ class MujocoPlant:
         self.dt = float(self.description["dt"])
         self.damping_ratio = float(self.description["physics"]["damping_ratio"])
         m = self.model
-        names = [m.joint(i).name for i in range(m.njnt)]
         self._qpos = np.array([m.jnt_qposadr[i] for i in range(m.njnt)])
         self._dof = np.array([m.jnt_dofadr[i] for i in range(m.njnt)])
         self._jnt = np.arange(m.njnt)
-        assert len(names) == 14, names
         # The joint-space inertia's diagonal in MuJoCo's CSR (lower triangle, a row's diagonal last).
         self._mdiag = (m.M_rowadr + m.M_rownnz - 1)[self._dof]
         self._flange = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, f"{p}_{a['flange_link']}")
