@@ -83,3 +83,60 @@ fn a_multibody_stays_send_and_sync() {
     send_sync::<rapier3d::dynamics::Multibody>();
     send_sync::<rapier3d::dynamics::MultibodyJointSet>();
 }
+
+/// Patch 0011 skips `forward_kinematics` when nothing it reads changed; anything a user
+/// changes through the public API still moves the links: displaced coordinates, a joint's
+/// frame, and a repeated call on the same inputs returns the same poses and Jacobian.
+#[test]
+fn forward_kinematics_follows_every_change_of_its_inputs() {
+    use rapier3d::prelude::*;
+    let mut bodies = RigidBodySet::new();
+    let mut multibodies = MultibodyJointSet::new();
+    let root = bodies.insert(RigidBodyBuilder::fixed());
+    let link = bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(1.0, 0.0, 0.0))
+            .additional_mass(1.0),
+    );
+    let joint = RevoluteJointBuilder::new(Vector::Z).local_anchor2(Vector::new(-1.0, 0.0, 0.0));
+    let handle = multibodies.insert(root, link, joint, true).unwrap();
+    let (mb, id) = multibodies.get_mut(handle).unwrap();
+    let pose = |mb: &Multibody| *mb.link(id).unwrap().local_to_world();
+
+    mb.forward_kinematics(&bodies, true);
+    let start = pose(mb);
+    assert!((start.translation - Vector::new(1.0, 0.0, 0.0)).length() < 1e-6);
+
+    // Displaced coordinates: the link turns by 0.5 rad about z.
+    let mut disp = vec![0.0; mb.ndofs()];
+    disp[0] = 0.5;
+    mb.apply_displacements(&disp);
+    mb.forward_kinematics(&bodies, true);
+    let turned = pose(mb);
+    let expected = Vector::new(0.5f32.cos(), 0.5f32.sin(), 0.0);
+    assert!(
+        (turned.translation - expected).length() < 1e-6,
+        "{turned:?}"
+    );
+    let jacobian = mb.body_jacobian(id).clone();
+
+    // The same inputs: the same poses and Jacobian, bit for bit.
+    mb.forward_kinematics(&bodies, true);
+    assert_eq!(pose(mb), turned);
+    assert_eq!(mb.body_jacobian(id), &jacobian);
+
+    // A joint frame changed through `link_mut`: the link moves with it.
+    mb.link_mut(id)
+        .unwrap()
+        .joint
+        .data
+        .local_frame1
+        .translation
+        .z = 0.25;
+    mb.forward_kinematics(&bodies, true);
+    assert!(
+        (pose(mb).translation.z - 0.25).abs() < 1e-6,
+        "{:?}",
+        pose(mb)
+    );
+}

@@ -39,9 +39,13 @@ pub struct LoadPathContacts {
     radius: Vec<Real>,
     /// Per body: an upper bound of the speed of any point of its colliders, at the step's start.
     speed: Vec<Real>,
-    /// Per collider (by handle index): its extent at the step's start and the pose it was taken
-    /// at, so that a collider beside many others is described once a step, not once a pair.
-    extents: Vec<Option<(Pose, Extent)>>,
+    /// Per collider (by handle index): its extent, the pose it was taken at and the step it was
+    /// taken in ([`Self::step`]), for the colliders of the pairs the narrow phase holds at the
+    /// step's start: a collider beside many others is described once a step, not once a pair,
+    /// and one beside none (the arms in free space) not at all.
+    extents: Vec<(u64, Option<(Pose, Extent)>)>,
+    /// The steps [`Self::prepare`] has seen.
+    step: u64,
 }
 
 impl LoadPathContacts {
@@ -54,7 +58,9 @@ impl LoadPathContacts {
         prediction: Real,
     ) -> Self {
         let mut radius: Vec<Real> = Vec::new();
-        for (_, c) in colliders.iter() {
+        let mut slots = 0;
+        for (h, c) in colliders.iter() {
+            slots = slots.max(h.0.into_raw_parts().0 as usize + 1);
             let Some(parent) = c.parent() else { continue };
             let i = parent.0.into_raw_parts().0 as usize;
             if radius.len() <= i {
@@ -70,13 +76,20 @@ impl LoadPathContacts {
             dt: 0.0,
             speed: vec![0.0; radius.len()],
             radius,
-            extents: Vec::new(),
+            extents: vec![(0, None); slots],
+            step: 0,
         }
     }
 
-    /// Takes the bodies' velocities and the colliders' extents at the start of a step of `dt`
-    /// seconds.
-    pub fn prepare(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet, dt: Real) {
+    /// Takes the bodies' velocities at the start of a step of `dt` seconds, and the extents of
+    /// the colliders of `pairs` (the narrow phase's pairs, the last step's broad phase's).
+    pub fn prepare(
+        &mut self,
+        bodies: &RigidBodySet,
+        colliders: &ColliderSet,
+        pairs: impl Iterator<Item = (ColliderHandle, ColliderHandle)>,
+        dt: Real,
+    ) {
         self.dt = dt;
         for (h, rb) in bodies.iter() {
             let i = h.0.into_raw_parts().0 as usize;
@@ -84,23 +97,29 @@ impl LoadPathContacts {
                 *s = rb.linvel().length() + rb.angvel().length() * r;
             }
         }
-        self.extents.iter_mut().for_each(|e| *e = None);
-        for (h, c) in colliders.iter() {
-            let i = h.0.into_raw_parts().0 as usize;
-            if self.extents.len() <= i {
-                self.extents.resize_with(i + 1, || None);
+        self.step += 1;
+        for (h1, h2) in pairs {
+            for h in [h1, h2] {
+                let Some(slot) = self.extents.get_mut(h.0.into_raw_parts().0 as usize) else {
+                    continue;
+                };
+                if slot.0 != self.step {
+                    let c = &colliders[h];
+                    let pose = *c.position();
+                    *slot = (self.step, Extent::of(c.shape(), &pose).map(|e| (pose, e)));
+                }
             }
-            let pose = *c.position();
-            self.extents[i] = Extent::of(c.shape(), &pose).map(|e| (pose, e));
         }
     }
 
-    /// A collider's extent: the one [`Self::prepare`] took if the collider has not moved since,
-    /// else taken now.
+    /// A collider's extent: the one [`Self::prepare`] took if it took one this step and the
+    /// collider has not moved since, else taken now (a pair new in this step).
     fn extent(&self, handle: ColliderHandle, collider: &Collider) -> Option<Extent> {
         let cached = self.extents.get(handle.0.into_raw_parts().0 as usize);
         match cached {
-            Some(Some((pose, e))) if pose == collider.position() => Some(*e),
+            Some((step, Some((pose, e)))) if *step == self.step && pose == collider.position() => {
+                Some(*e)
+            }
             _ => Extent::of(collider.shape(), collider.position()),
         }
     }

@@ -357,9 +357,11 @@ impl CellWorld {
                 let r = rotation_matrix(rot);
                 let i_world = r * mat3(i_local) * r.transpose();
                 let j = mb.body_jacobian(link.link_id());
+                // No DoF after the link's own moves it: those columns add exact zeros.
+                let leading = (link.assembly_id() + link.joint().ndofs()).min(j.ncols());
                 for i in 0..ARM_DOF {
                     let c = self.arms[arm].dofs[i];
-                    if c >= j.ncols() {
+                    if c >= leading {
                         continue;
                     }
                     let jv = Vector3::new(j[(0, c)] as f64, j[(1, c)] as f64, j[(2, c)] as f64);
@@ -400,7 +402,8 @@ impl CellWorld {
         let m = self.joint_inertia_diagonal();
         let (k, q_rest, qdot, tau) = (&cmd.k_joint, &cmd.q_cmd, &cmd.qdot_cmd, &cmd.tau_ff);
         for arm in 0..2 {
-            let handles = self.arms[arm].clone();
+            // Only the indices: the handles' link names need not be copied every tick.
+            let handles = &self.arms[arm];
             let mb = self
                 .world
                 .multibody_joints
@@ -504,8 +507,13 @@ impl CellWorld {
         self.world.integration_parameters.dt = h as Real;
         reading.wrench = Default::default();
         for _ in 0..n {
-            self.contacts
-                .prepare(&self.world.bodies, &self.world.colliders, h as Real);
+            let pairs = self.world.narrow_phase.contact_pairs();
+            self.contacts.prepare(
+                &self.world.bodies,
+                &self.world.colliders,
+                pairs.map(|p| (p.collider1, p.collider2)),
+                h as Real,
+            );
             self.world.step_with_events(&self.contacts, &());
             self.steps += 1;
             let w = sensor::read(
