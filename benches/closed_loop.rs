@@ -53,6 +53,11 @@
 //! - 2026-12-22, the NIST board's parts (`parts`), `-- part_tick --warm-up-time 1
 //!   --measurement-time 3`, one run: in contact shipped_20mm 143.6, round_4 301.5, ket_16
 //!   58.1 µs (97, 97 and 13 block colliders).
+//! - 2026-12-23, the contact hook's extents for the narrow phase's pairs only, the inertia
+//!   diagonal over leading columns and vendored patch 0011 (forward kinematics skipped when its
+//!   inputs did not change), all bit-identical: the binaries before and after alternated six
+//!   rounds, `-- physics_tick --warm-up-time 1 --measurement-time 3`, medians: free 46.0 → 33.8
+//!   µs, in contact 125.1 → 121.1 µs (this VM's rounds spread 44–90 and 121–239 µs).
 
 use cdsim::interface::plant::{ContactReading, Plant};
 use cdsim::physics::PhysicsPlant;

@@ -24,6 +24,11 @@
 //!   `RelativeJacobianRate::along` 14 %, `null_space` 12 %, nalgebra's dynamic products 13 %,
 //!   `forward` 6 %, `prioritized_velocity` 5 %, `point_jacobian_rate` 5 %, `motion_rate` 4 %,
 //!   the triangular solves 5 %, `stiffness_jacobian` 4 %, `sincos` 3 %.
+//! - 2026-12-23, Eq. 9's vec{K_c S K_c} and P3's vec{G diag Gᵀ} as their upper triangles only
+//!   (`symvec::sym_vec_of_product`, each sum in nalgebra's order: summaries bit-identical): the
+//!   tick 769.3 M → 751.1 M instructions over a hole_z run (−2.4 %, callgrind); five rounds
+//!   alternating the binaries, `-- cds_cms --warm-up-time 1 --measurement-time 2`, medians:
+//!   `controller_tick/cds_cms` 18.8 → 18.6 µs, `controller_tick_in_loop/cds_cms` 17.7 → 17.1 µs.
 
 use cdsim::run::{PaperController, Run};
 use cdsim_controller::Matrix6;

@@ -8,7 +8,7 @@
 
 use nalgebra::SMatrix;
 
-use crate::stiffness::symvec::sym_vec;
+use crate::stiffness::symvec::{sym_vec, sym_vec_of_product};
 use crate::{CELL_DOF, CellVector, Matrix6, RelativeJacobian, SYM6_LEN, SymVec};
 
 /// Dimension of the null space of the stacked task Jacobian [J_1; J_R] (14 − 3 − 6): the subspace
@@ -58,6 +58,13 @@ fn motion_rate(k_c: &Matrix6, jk: &RelativeJacobian, j_rel_rate: &RelativeJacobi
     -k_c * (p + p.transpose()) * k_c
 }
 
+/// vec{[`motion_rate`]}: only the upper triangle of the last product, bit for bit
+/// `sym_vec(&motion_rate(..))` (what Eq. 9's γ columns need, at fewer products).
+fn motion_rate_vec(k_c: &Matrix6, jk: &RelativeJacobian, j_rel_rate: &RelativeJacobian) -> SymVec {
+    let p = j_rel_rate * jk.transpose();
+    sym_vec_of_product(&(-k_c * (p + p.transpose())), &k_c.transpose())
+}
+
 /// Eq. 4 for joint-stiffness change alone (P3): K̇_c = −K_c J_R d(K_J⁻¹)/dt J_Rᵀ K_c with
 /// d(K_J⁻¹)/dt = −K_J⁻² K̇_J.
 pub fn stiffness_rate_from_joint_stiffness(
@@ -93,7 +100,7 @@ pub fn stiffness_jacobian(
     let jk = compliant_jacobian(j_rel, k_joint);
     for i in (0..NULL_DIM).filter(|&i| active[i]) {
         let n_i: CellVector = basis.column(i).into_owned();
-        let col: SymVec = sym_vec(&motion_rate(k_c, &jk, &rate_along(&n_i)));
+        let col: SymVec = motion_rate_vec(k_c, &jk, &rate_along(&n_i));
         j_y.set_column(i, &col);
     }
     // P3 of Eq. 6 as G diag(k̇_J/k_J²) Gᵀ with G = K_c J_R shared by both columns: half the
@@ -108,7 +115,7 @@ pub fn stiffness_jacobian(
         for (c, mut col) in gs.column_iter_mut().enumerate() {
             col *= s[c] / (k_joint[c] * k_joint[c]);
         }
-        j_y.set_column(NULL_DIM + i, &sym_vec(&(gs * g.transpose())));
+        j_y.set_column(NULL_DIM + i, &sym_vec_of_product(&gs, &g));
     }
     j_y
 }

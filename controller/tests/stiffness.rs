@@ -4,7 +4,7 @@ mod common;
 
 use approx::assert_relative_eq;
 use cdsim_controller::stiffness::ellipse::{Plane, plane_ellipse, plane_ellipses};
-use cdsim_controller::stiffness::symvec::{sym_unvec, sym_vec};
+use cdsim_controller::stiffness::symvec::{sym_unvec, sym_vec, sym_vec_of_product};
 use cdsim_controller::stiffness::{
     MIN_RCOND, cartesian_compliance, cartesian_stiffness, geometric_stiffness, invert_compliance,
     stiffness_error,
@@ -107,6 +107,26 @@ fn sym_vec_round_trips_and_preserves_the_frobenius_norm() {
     assert_relative_eq!(v[0], a[(0, 0)]);
     assert_relative_eq!(v[1], std::f64::consts::SQRT_2 * a[(0, 1)]);
     assert_relative_eq!(v[20], a[(5, 5)]);
+}
+
+/// The upper-triangle product is `sym_vec` of the full product bit for bit, for the inner sizes
+/// the controller uses (6 and 14) and for products that are not symmetric in floating point.
+#[test]
+fn sym_vec_of_a_product_is_that_of_the_full_product_to_the_bit() {
+    fn check<const K: usize>(rng: &mut Lcg) {
+        for _ in 0..200 {
+            let a = nalgebra::SMatrix::<f64, 6, K>::from_fn(|_, _| rng.uniform(-1e3, 1e3));
+            let b_t = nalgebra::SMatrix::<f64, 6, K>::from_fn(|_, _| rng.uniform(-1e-3, 1e3));
+            let full = sym_vec(&(a * b_t.transpose()));
+            let upper = sym_vec_of_product(&a, &b_t);
+            for (x, y) in full.iter().zip(upper.iter()) {
+                assert_eq!(x.to_bits(), y.to_bits(), "{full} against {upper}");
+            }
+        }
+    }
+    let mut rng = Lcg(31);
+    check::<6>(&mut rng);
+    check::<14>(&mut rng);
 }
 
 #[test]

@@ -4,6 +4,8 @@
 //! elements are weighted by √2 so that `‖vec(A)‖₂ = ‖A‖_F`: a least-squares step on vec then
 //! minimises the same norm that e_K measures.
 
+use nalgebra::SMatrix;
+
 use crate::{Matrix6, SYM6_LEN, SymVec};
 
 const SQRT_2: f64 = std::f64::consts::SQRT_2;
@@ -34,6 +36,23 @@ pub fn sym_vec(a: &Matrix6) -> SymVec {
         } else {
             SQRT_2 * a[(i, j)]
         }
+    })
+}
+
+/// vec{A·B}, `b_t` = Bᵀ: only the 21 upper-triangle elements [`sym_vec`] reads, each summed over
+/// the inner index as nalgebra's product sums it (the first term, then each `a_il·b_lj` added in
+/// the order of l), so bit for bit `sym_vec(&(a * b))` at 21/36 of the products.
+pub fn sym_vec_of_product<const K: usize>(
+    a: &SMatrix<f64, 6, K>,
+    b_t: &SMatrix<f64, 6, K>,
+) -> SymVec {
+    SymVec::from_fn(|n, _| {
+        let (i, j) = INDEX[n];
+        let mut sum = a[(i, 0)] * b_t[(j, 0)];
+        for l in 1..K {
+            sum += a[(i, l)] * b_t[(j, l)];
+        }
+        if i == j { sum } else { SQRT_2 * sum }
     })
 }
 
