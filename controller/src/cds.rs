@@ -54,15 +54,23 @@ fn compliant_jacobian(j_rel: &RelativeJacobian, k_joint: &CellVector) -> Relativ
 }
 
 fn motion_rate(k_c: &Matrix6, jk: &RelativeJacobian, j_rel_rate: &RelativeJacobian) -> Matrix6 {
+    motion_rate_left(k_c, jk, j_rel_rate) * k_c
+}
+
+/// −K_c [P + Pᵀ] with P = J̇_R K_J⁻¹ J_Rᵀ: [`motion_rate`] before its last product.
+fn motion_rate_left(
+    k_c: &Matrix6,
+    jk: &RelativeJacobian,
+    j_rel_rate: &RelativeJacobian,
+) -> Matrix6 {
     let p = j_rel_rate * jk.transpose();
-    -k_c * (p + p.transpose()) * k_c
+    -k_c * (p + p.transpose())
 }
 
 /// vec{[`motion_rate`]}: only the upper triangle of the last product, bit for bit
 /// `sym_vec(&motion_rate(..))` (what Eq. 9's γ columns need, at fewer products).
 fn motion_rate_vec(k_c: &Matrix6, jk: &RelativeJacobian, j_rel_rate: &RelativeJacobian) -> SymVec {
-    let p = j_rel_rate * jk.transpose();
-    sym_vec_of_product(&(-k_c * (p + p.transpose())), &k_c.transpose())
+    sym_vec_of_product(&motion_rate_left(k_c, jk, j_rel_rate), &k_c.transpose())
 }
 
 /// Eq. 4 for joint-stiffness change alone (P3): K̇_c = −K_c J_R d(K_J⁻¹)/dt J_Rᵀ K_c with
