@@ -58,6 +58,13 @@
 //!   inputs did not change), all bit-identical: the binaries before and after alternated six
 //!   rounds, `-- physics_tick --warm-up-time 1 --measurement-time 3`, medians: free 46.0 → 33.8
 //!   µs, in contact 125.1 → 121.1 µs (this VM's rounds spread 44–90 and 121–239 µs).
+//! - 2026-12-23, vendored patches 0012–0014 (the Coriolis term's products by their right
+//!   factor, the accelerations' matrix's transposed product on slices, the parent's centripetal
+//!   term's derivative), `+cdsim.4`: the binaries before and after alternated six rounds,
+//!   `-- 'physics_tick_(free|in_contact)$' --warm-up-time 1 --measurement-time 3`, medians:
+//!   free 34.0 → 32.2 µs, in contact 120.2 → 126.0 µs (rounds 116–181 µs after, 119–222
+//!   before: noise). Instructions a tick (callgrind of the same benches): free 215.7 k →
+//!   197.5 k (−8.4 %), in contact 593.3 k → 575.0 k (−3.1 %).
 
 use cdsim::interface::plant::{ContactReading, Plant};
 use cdsim::physics::PhysicsPlant;

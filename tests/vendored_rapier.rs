@@ -140,3 +140,103 @@ fn forward_kinematics_follows_every_change_of_its_inputs() {
         pose(mb)
     );
 }
+
+/// One step of a free five-link spatial chain (no gravity, springs, damping or contact) at
+/// joint angles `q` and velocities `v`: the accelerations rapier takes, and the mass matrix M
+/// it factored (`inv_augmented_mass`, which is M here), in f64.
+fn free_chain_step(q: &[f32], v: &[f32], dt: f32) -> (Vec<f64>, nalgebra::DMatrix<f64>) {
+    use rapier3d::parry::mass_properties::MassProperties;
+    use rapier3d::prelude::*;
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::ZERO;
+    world.integration_parameters.dt = dt;
+    world.integration_parameters.num_solver_iterations = 1;
+    let axes = [Vector::Z, Vector::Y, Vector::X, Vector::Y, Vector::Z];
+    let mut parent = world.bodies.insert(RigidBodyBuilder::fixed());
+    let mut handle = None;
+    for (i, axis) in axes.iter().enumerate() {
+        let s = i as f32;
+        // Offset centres of mass and rotated, unequal principal inertias: every term of the
+        // velocity-product forces is non-zero.
+        let mprops = MassProperties::with_principal_inertia_frame(
+            Vector::new(0.05 + 0.01 * s, 0.12, -0.03 * s),
+            1.5 + 0.3 * s,
+            Vector::new(0.02 + 0.01 * s, 0.05, 0.013 + 0.004 * s),
+            Rotation::from_scaled_axis(Vector::new(0.3, -0.2 * s, 0.5)),
+        );
+        let link = world
+            .bodies
+            .insert(RigidBodyBuilder::dynamic().additional_mass_properties(mprops));
+        let joint = RevoluteJointBuilder::new(*axis)
+            .local_anchor1(Vector::new(0.02 * s, 0.3, 0.04))
+            .local_anchor2(Vector::new(0.0, -0.05, 0.01 * s));
+        handle = world.multibody_joints.insert(parent, link, joint, true);
+        parent = link;
+    }
+    let handle = handle.unwrap();
+    // A first step at rest settles the multibody's structure: until then the fixed root
+    // counts six free DoFs.
+    world.step();
+    let (mb, _) = world.multibody_joints.get_mut(handle).unwrap();
+    assert_eq!(mb.ndofs(), q.len());
+    mb.apply_displacements(q);
+    mb.generalized_velocity_mut().copy_from_slice(v);
+    world.step();
+    let (mb, _) = world.multibody_joints.get(handle).unwrap();
+    let acc = mb
+        .generalized_acceleration()
+        .iter()
+        .map(|&a| a as f64)
+        .collect();
+    let lu = mb.inv_augmented_mass();
+    let mut m = lu.l() * lu.u();
+    lu.p().inv_permute_rows(&mut m);
+    (acc, m.map(|x| x as f64))
+}
+
+/// The accelerations' matrix is `M + dt·K`, K the linearisation of the velocity-product
+/// (Coriolis, centrifugal, gyroscopic) forces f(q̇): the semi-implicit step takes
+/// a = (M + dt·K)⁻¹·f. Patch 0012 regroups K's products and 0014 corrects one of them.
+/// Checked here against K = −∂f/∂q̇ by central differences, exact for f quadratic in q̇. f is
+/// M·a of a step of 1 µs, where dt·K is below f32's resolution. The step of 10 ms moves a by
+/// 3 %; the prediction must account for that move to within 0.1 % of it. Measured: 1e-4 of
+/// it (f32's rounding) with 0014, 6.3 % of it without (rapier 0.36.1's own term).
+#[test]
+fn the_accelerations_matrix_linearises_the_velocity_forces() {
+    use nalgebra::{DMatrix, DVector};
+    let q = [0.4f32, -0.7, 1.1, 0.5, -0.9];
+    let v = [1.2f32, -0.8, 1.5, 0.9, -1.3];
+    let n = q.len();
+    let tiny = 1e-6;
+    let force = |v: &[f32]| {
+        let (a, m) = free_chain_step(&q, v, tiny);
+        m * DVector::from_vec(a)
+    };
+    let (_, m) = free_chain_step(&q, &v, tiny);
+    let f = force(&v);
+    let delta = 0.5f32;
+    let mut k = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        let (mut up, mut down) = (v, v);
+        up[j] += delta;
+        down[j] -= delta;
+        let column = -(force(&up) - force(&down)) / (2.0 * delta as f64);
+        k.set_column(j, &column);
+    }
+    let dt = 0.01f32;
+    let (a, _) = free_chain_step(&q, &v, dt);
+    let a = DVector::from_vec(a);
+    let a_explicit = m.clone().lu().solve(&f).unwrap();
+    let predicted = (&m + &k * dt as f64).lu().solve(&f).unwrap();
+    let moved = (&a - &a_explicit).norm();
+    assert!(
+        moved > 1e-2 * a_explicit.norm(),
+        "the step's K moved a by only {moved} of {}",
+        a_explicit.norm()
+    );
+    let error = (&a - &predicted).norm();
+    assert!(
+        error < 1e-3 * moved,
+        "a = {a}, predicted {predicted}, the explicit {a_explicit}: off by {error} of the {moved} K moved it"
+    );
+}
