@@ -65,6 +65,14 @@
 //!   free 34.0 → 32.2 µs, in contact 120.2 → 126.0 µs (rounds 116–181 µs after, 119–222
 //!   before: noise). Instructions a tick (callgrind of the same benches): free 215.7 k →
 //!   197.5 k (−8.4 %), in contact 593.3 k → 575.0 k (−3.1 %).
+//! - 2026-12-23, vendored patches 0015 (the generic Jacobians zeroed as one slice) and 0016 (the
+//!   broad phase's skin settable; the cell sets 1 mm, was 40 mm), `+cdsim.5`: three rounds
+//!   alternating the binaries, `-- '^physics_tick_in_contact$' --warm-up-time 1
+//!   --measurement-time 4`, medians: in contact 139.4 / 161.0 / 145.1 → 95.7 / 103.2 / 105.9 µs
+//!   (×0.68). Instructions a step, by the difference of a 2 s and an 8 s `--profile-time` under
+//!   callgrind (which leaves out the set-up's run, so not comparable with the line above): in
+//!   contact 752.8 k → 695.6 k (0015) → 553.1 k (0016; the narrow phase's pairs 292 → 97), free
+//!   210.9 k → 208.5 k.
 
 use cdsim::interface::plant::{ContactReading, Plant};
 use cdsim::physics::PhysicsPlant;

@@ -6,6 +6,7 @@ use cdsim::physics::world::CellWorld;
 use cdsim::run::RunJob;
 use cdsim::scenario::PegTip;
 use cdsim::studies::probe;
+use cdsim_controller::ARM_DOF;
 use nalgebra::Vector3;
 
 fn world(name: &str) -> (cdsim::Scenario, CellWorld) {
@@ -47,6 +48,30 @@ fn gravity_compensated_arms_hold_their_posture() {
     }
     let dq = (w.joint_angles() - q0).amax();
     assert!(dq < 1e-5, "sagged by {dq} rad");
+}
+
+/// The broad phase pairs a moving collider only with those within its skin: the peg 20 mm above
+/// the mouth, moved by a 2 mrad step of arm B's elbow (a leaf is fattened once it moves), is
+/// paired with no piece of the block at the cell's 1 mm skin, and with 96 of its 97 at rapier's
+/// default (4 % of the length unit: 40 mm in the cell's millimetres), each such pair filtered
+/// by the narrow phase every step.
+#[test]
+fn the_peg_above_the_hole_is_paired_with_no_block_piece() {
+    for (rapier_default, expected) in [(true, 96), (false, 0)] {
+        let (s, mut w) = world("hole_z");
+        if rapier_default {
+            w.world.broad_phase.change_detection_margin = None;
+        }
+        let mut q = s.q_init();
+        q[ARM_DOF + 3] += 2e-3;
+        let mut reading = ContactReading::default();
+        for _ in 0..200 {
+            w.set_impedance(&q, &s.joint_stiffness());
+            w.advance(1e-3, &mut reading).unwrap();
+        }
+        let pairs = w.world.narrow_phase.contact_pairs_with(w.peg).count();
+        assert_eq!(pairs, expected, "rapier's default skin: {rapier_default}");
+    }
 }
 
 /// Measured: 0.11 % (hole_x), 0.06 % (hole_y), 0.09 % (hole_z); the docs say 0.1–0.7 % over

@@ -3,8 +3,10 @@
 //! rapier hands the solver every manifold point within the prediction distance (0.5 mm here,
 //! what the convergence study needs so that a fast approach is caught). Pressed into the hole's
 //! bottom that was 226 solver contacts on 65 manifolds (the peg's side within 0.5 mm of all 32
-//! wall segments and the chamfer slabs' lower edges), one of which carried load, and 292 pairs
-//! in the narrow phase (arm B's wrist beside all 96 wall pieces). A speculative contact at
+//! wall segments and the chamfer slabs' lower edges), one of which carried load, and 97 pairs
+//! in the narrow phase, the peg beside every block piece (292 with rapier's default broad-phase
+//! skin, 40 mm in the cell's millimetres: arm B's wrist and flange beside 96 pieces each; the cell
+//! sets 1 mm, [`super::world::BROAD_PHASE_SKIN`]). A speculative contact at
 //! separation d > 0 acts only once the bodies close faster than d/h, and each one costs the
 //! multibody solver a generic constraint (an M⁻¹Jᵀ solve per row). [`LoadPathContacts`] keeps
 //! a solver contact only when it is at most `floor + safety · h · |v_rel|` apart, |v_rel| the

@@ -282,8 +282,8 @@ impl Default for TaskSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsSpec {
     /// Physics steps per control tick (each with one solver iteration). 1: the force peaks are
-    /// within 1.0 % of 16 substeps' and the impulse within 2.7 % (`cdsim converge`, the table in
-    /// docs/physics.md).
+    /// within 2.6 % of 16 substeps' and the impulse within 1.4 % on hole_z (`cdsim converge`, the
+    /// table in docs/physics.md).
     pub substeps: usize,
     /// Damping ratio ζ of the joint impedance (the paper's D_i). A negative value is accepted
     /// and is unstable on purpose: it exists to exercise the divergence handling.
