@@ -55,9 +55,9 @@ struct Drive {
 /// The broad phase's fat-AABB skin (m): a moving collider is paired with those within twice
 /// this (plus the prediction distance). rapier's default, 4 % of the length unit, is 40 mm in
 /// the cell's millimetres: the peg was paired with all 97 pieces of the block 20 mm above it and
-/// arm B's wrist with 96 of them once the peg was in, each pair filtered every step. At 1 mm a
-/// link moving at 0.1 m/s updates its leaf every 10 steps of 1 ms; no pair within the prediction
-/// distance is lost at any skin.
+/// arm B's wrist and flange with 96 each once the peg was in, each pair filtered every step. At
+/// 1 mm a link moving at 0.1 m/s updates its leaf every 10 steps of 1 ms; no pair within the
+/// prediction distance is lost at any skin.
 pub const BROAD_PHASE_SKIN: f64 = 1e-3;
 
 /// An empty rapier world with the integration and contact settings of `spec` in `units`, contacts
