@@ -73,6 +73,12 @@
 //!   callgrind (which leaves out the set-up's run, so not comparable with the line above): in
 //!   contact 752.8 k → 695.6 k (0015) → 553.1 k (0016; the narrow phase's pairs 292 → 97), free
 //!   210.9 k → 208.5 k.
+//! - 2026-12-23, vendored patches 0017 (only the generic Jacobians' last-written prefix zeroed)
+//!   and 0018 (the mass matrix's fills, copies and products on slices), both bit-identical:
+//!   in contact 553.1 k → 527.7 k instructions a step (0017; the same difference of profile
+//!   times); a whole hole_z run 5,173,334,296 → 5,156,001,202 (0017) → 5,091,997,567 (0018);
+//!   `update_mass_matrix` 35.6 k → 31.5 k per arm and step. `benches/speed_table.py` twice:
+//!   free 32.8 / 30.7 µs, in contact 86.5 / 94.3 µs (a VM whose 8 s run read 0.98 / 1.52 s).
 
 use cdsim::interface::plant::{ContactReading, Plant};
 use cdsim::physics::PhysicsPlant;
