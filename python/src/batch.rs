@@ -364,16 +364,27 @@ impl Cells {
             )));
         }
         let (cells, obs, pool) = (&mut self.cells, &mut self.obs, &self.pool);
+        let step = |i: usize, cell: &mut Option<Cell>, out: &mut [f64]| match cell {
+            Some(c) if active.is_none_or(|a| a[i]) => c.step(ticks, until_event, out),
+            _ => Status::Ended,
+        };
         Ok(py.detach(|| {
+            // One run, or one thread: stepped on this thread, without waking the pool's worker
+            // and waiting for it each step (the same ticks, so the same numbers).
+            if cells.len() == 1 || pool.current_num_threads() == 1 {
+                return cells
+                    .iter_mut()
+                    .zip(obs.chunks_mut(OBS_LEN))
+                    .enumerate()
+                    .map(|(i, (cell, out))| step(i, cell, out))
+                    .collect();
+            }
             pool.install(|| {
                 cells
                     .par_iter_mut()
                     .zip(obs.par_chunks_mut(OBS_LEN))
                     .enumerate()
-                    .map(|(i, (cell, out))| match cell {
-                        Some(c) if active.is_none_or(|a| a[i]) => c.step(ticks, until_event, out),
-                        _ => Status::Ended,
-                    })
+                    .map(|(i, (cell, out))| step(i, cell, out))
                     .collect()
             })
         }))
