@@ -29,6 +29,14 @@
 //!   tick 769.3 M → 751.1 M instructions over a hole_z run (−2.4 %, callgrind); five rounds
 //!   alternating the binaries, `-- cds_cms --warm-up-time 1 --measurement-time 2`, medians:
 //!   `controller_tick/cds_cms` 18.8 → 18.6 µs, `controller_tick_in_loop/cds_cms` 17.7 → 17.1 µs.
+//! - 2026-12-23, `RelativeJacobianRate::along` by column cross products, its −[ω_A]× J_R term
+//!   written out in the order nalgebra's `gemm` summed it, and Eq. 10's task term as its upper
+//!   triangle (`motion_rate_vec`): summaries bit-identical (hole_z, hole_x, three modes;
+//!   `controller/tests/dual_arm.rs` compares `along` with the matrix form to the bit). The tick
+//!   752.9 M → 686.6 M instructions over a hole_z run (94.1 k → 85.8 k a tick, −8.8 %; `along`
+//!   4.15 k → 2.73 k a call), the whole run 5.091 → 5.027 G; five alternated rounds, medians,
+//!   a quiet VM: `controller_tick/cds_cms` 12.16 → 10.96 µs, `controller_tick_in_loop/cds_cms`
+//!   11.20 → 10.11 µs.
 
 use cdsim::run::{PaperController, Run};
 use cdsim_controller::Matrix6;

@@ -206,6 +206,6 @@ pub fn stiffness_update_target(
     e_s: &SymVec,
     k_ps: f64,
 ) -> SymVec {
-    let task_rate = stiffness_rate_from_motion(k_c, j_rel, j_rel_rate_tasks, k_joint);
-    sym_vec(k_desired_rate) - sym_vec(&task_rate) + e_s * k_ps
+    let task_rate = motion_rate_vec(k_c, &compliant_jacobian(j_rel, k_joint), j_rel_rate_tasks);
+    sym_vec(k_desired_rate) - task_rate + e_s * k_ps
 }

@@ -270,19 +270,30 @@ impl<'s> RelativeJacobianRate<'s> {
         let omega_a: Vector3<f64> = jaw * va;
         let r_dot: Vector3<f64> =
             self.j_b.fixed_rows::<3>(0) * vb - self.j_a.fixed_rows::<3>(0) * va;
+        // Column by column with cross products, not [·]× matrices through nalgebra's `gemm`
+        // (a strided loop per column that was half of this function): each sum in the order
+        // the matrix forms added it, so the same numbers (`controller/tests/dual_arm.rs`).
         let mut out = RelativeJacobian::zeros();
-        out.fixed_view_mut::<3, ARM_DOF>(0, 0).copy_from(
-            &(-dja.fixed_rows::<3>(0)
-                + r_dot.cross_matrix() * jaw
-                + self.r.cross_matrix() * dja.fixed_rows::<3>(3)),
-        );
-        out.fixed_view_mut::<3, ARM_DOF>(3, 0)
-            .copy_from(&(-dja.fixed_rows::<3>(3)));
+        for i in 0..ARM_DOF {
+            let col = |m: &ArmJacobian, row: usize| -> Vector3<f64> {
+                m.fixed_view::<3, 1>(row, i).into_owned()
+            };
+            let lin = -col(&dja, 0) + r_dot.cross(&col(&self.j_a, 3)) + self.r.cross(&col(&dja, 3));
+            out.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
+            out.fixed_view_mut::<3, 1>(3, i).copy_from(&-col(&dja, 3));
+        }
         out.fixed_view_mut::<6, ARM_DOF>(0, ARM_DOF).copy_from(&djb);
-        let w = omega_a.cross_matrix();
-        for block in [0, 3] {
-            let jr = self.j_rel.fixed_rows::<3>(block).into_owned();
-            out.fixed_rows_mut::<3>(block).gemm(-1.0, &w, &jr, 1.0);
+        // out −= [ω_A]× J_R, block by block: nalgebra's gemm(−1, [ω_A]×, J_R, 1) added the
+        // three products to each entry in turn, the zero ones included.
+        let w = omega_a;
+        for c in 0..CELL_DOF {
+            for block in [0, 3] {
+                let j: Vector3<f64> = self.j_rel.fixed_view::<3, 1>(block, c).into_owned();
+                let mut o = out.fixed_view_mut::<3, 1>(block, c);
+                o[0] = (o[0] + w.z * j.y) - w.y * j.z;
+                o[1] = (o[1] - w.z * j.x) + w.x * j.z;
+                o[2] = (o[2] + w.y * j.x) - w.x * j.y;
+            }
         }
         out
     }
