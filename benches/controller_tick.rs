@@ -29,14 +29,17 @@
 //!   tick 769.3 M → 751.1 M instructions over a hole_z run (−2.4 %, callgrind); five rounds
 //!   alternating the binaries, `-- cds_cms --warm-up-time 1 --measurement-time 2`, medians:
 //!   `controller_tick/cds_cms` 18.8 → 18.6 µs, `controller_tick_in_loop/cds_cms` 17.7 → 17.1 µs.
-//! - 2026-12-23, `RelativeJacobianRate::along` by column cross products, its −[ω_A]× J_R term
-//!   written out in the order nalgebra's `gemm` summed it, and Eq. 10's task term as its upper
-//!   triangle (`motion_rate_vec`): summaries bit-identical (hole_z, hole_x, three modes;
-//!   `controller/tests/dual_arm.rs` compares `along` with the matrix form to the bit). The tick
-//!   752.9 M → 686.6 M instructions over a hole_z run (94.1 k → 85.8 k a tick, −8.8 %; `along`
-//!   4.15 k → 2.73 k a call), the whole run 5.091 → 5.027 G; five alternated rounds, medians,
-//!   a quiet VM: `controller_tick/cds_cms` 12.16 → 10.96 µs, `controller_tick_in_loop/cds_cms`
-//!   11.20 → 10.11 µs.
+//! - 2026-12-23, three bit-identical changes (summaries of hole_z and hole_x in three modes the
+//!   same; `controller/tests/dual_arm.rs` compares `along` with its matrix form to the bit):
+//!   `RelativeJacobianRate::along` by column cross products with its −[ω_A]× J_R term written
+//!   out in the order nalgebra's `gemm` summed it (`along` 4.15 k → 2.73 k instructions a call);
+//!   `cds::MotionRate`, the transposes and −K_c that each of the six −K_c[P + Pᵀ]K_c formed
+//!   again, made once for the five γ columns (Eq. 10's task term as its upper triangle); the
+//!   measured pose by `SerialChain::tip_pose`, without the joint frames and axes. The tick over
+//!   a hole_z run 752.9 M → 686.6 M → 662.9 M → 653.9 M instructions (94.1 k → 81.7 k a tick,
+//!   −13.1 %), the whole run 5.091 → 4.994 G. Five rounds alternating the binaries, `-- cds_cms
+//!   --warm-up-time 1 --measurement-time 2`, medians: `controller_tick/cds_cms` 12.61 → 11.21
+//!   µs, `controller_tick_in_loop/cds_cms` 11.35 → 10.02 µs (a VM that was quiet, then not).
 
 use cdsim::run::{PaperController, Run};
 use cdsim_controller::Matrix6;

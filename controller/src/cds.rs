@@ -41,36 +41,49 @@ pub fn stiffness_rate_from_motion(
     j_rel_rate: &RelativeJacobian,
     k_joint: &CellVector,
 ) -> Matrix6 {
-    motion_rate(k_c, &compliant_jacobian(j_rel, k_joint), j_rel_rate)
+    MotionRate::new(k_c, j_rel, k_joint).matrix(j_rel_rate)
 }
 
-/// J_R K_J⁻¹, shared by every P of Eq. 6.
-fn compliant_jacobian(j_rel: &RelativeJacobian, k_joint: &CellVector) -> RelativeJacobian {
-    let mut jk = *j_rel;
-    for (i, mut col) in jk.column_iter_mut().enumerate() {
-        col /= k_joint[i];
+/// The factors of −K_c [P + Pᵀ] K_c (Eq. 6's P1, P2) that do not depend on J̇_R, made once for
+/// the six J̇_R a tick needs: (J_R K_J⁻¹)ᵀ, −K_c and K_cᵀ, each the operand nalgebra formed
+/// inside every product before, so the same numbers.
+struct MotionRate {
+    /// (J_R K_J⁻¹)ᵀ, 14×6.
+    jk_t: SMatrix<f64, CELL_DOF, 6>,
+    neg_k_c: Matrix6,
+    k_c: Matrix6,
+    k_c_t: Matrix6,
+}
+
+impl MotionRate {
+    fn new(k_c: &Matrix6, j_rel: &RelativeJacobian, k_joint: &CellVector) -> Self {
+        let mut jk = *j_rel;
+        for (i, mut col) in jk.column_iter_mut().enumerate() {
+            col /= k_joint[i];
+        }
+        Self {
+            jk_t: jk.transpose(),
+            neg_k_c: -k_c,
+            k_c: *k_c,
+            k_c_t: k_c.transpose(),
+        }
     }
-    jk
-}
 
-fn motion_rate(k_c: &Matrix6, jk: &RelativeJacobian, j_rel_rate: &RelativeJacobian) -> Matrix6 {
-    motion_rate_left(k_c, jk, j_rel_rate) * k_c
-}
+    /// −K_c [P + Pᵀ] with P = J̇_R K_J⁻¹ J_Rᵀ: [`Self::matrix`] before its last product.
+    fn left(&self, j_rel_rate: &RelativeJacobian) -> Matrix6 {
+        let p = j_rel_rate * self.jk_t;
+        self.neg_k_c * (p + p.transpose())
+    }
 
-/// −K_c [P + Pᵀ] with P = J̇_R K_J⁻¹ J_Rᵀ: [`motion_rate`] before its last product.
-fn motion_rate_left(
-    k_c: &Matrix6,
-    jk: &RelativeJacobian,
-    j_rel_rate: &RelativeJacobian,
-) -> Matrix6 {
-    let p = j_rel_rate * jk.transpose();
-    -k_c * (p + p.transpose())
-}
+    fn matrix(&self, j_rel_rate: &RelativeJacobian) -> Matrix6 {
+        self.left(j_rel_rate) * self.k_c
+    }
 
-/// vec{[`motion_rate`]}: only the upper triangle of the last product, bit for bit
-/// `sym_vec(&motion_rate(..))` (what Eq. 9's γ columns need, at fewer products).
-fn motion_rate_vec(k_c: &Matrix6, jk: &RelativeJacobian, j_rel_rate: &RelativeJacobian) -> SymVec {
-    sym_vec_of_product(&motion_rate_left(k_c, jk, j_rel_rate), &k_c.transpose())
+    /// vec{[`Self::matrix`]}: only the upper triangle of the last product, bit for bit
+    /// `sym_vec(&self.matrix(..))` (what Eq. 9's γ columns need, at fewer products).
+    fn vec(&self, j_rel_rate: &RelativeJacobian) -> SymVec {
+        sym_vec_of_product(&self.left(j_rel_rate), &self.k_c_t)
+    }
 }
 
 /// Eq. 4 for joint-stiffness change alone (P3): K̇_c = −K_c J_R d(K_J⁻¹)/dt J_Rᵀ K_c with
@@ -105,10 +118,10 @@ pub fn stiffness_jacobian(
     active: &[bool; Y_DIM],
 ) -> StiffnessJacobian {
     let mut j_y = StiffnessJacobian::zeros();
-    let jk = compliant_jacobian(j_rel, k_joint);
+    let motion = MotionRate::new(k_c, j_rel, k_joint);
     for i in (0..NULL_DIM).filter(|&i| active[i]) {
         let n_i: CellVector = basis.column(i).into_owned();
-        let col: SymVec = motion_rate_vec(k_c, &jk, &rate_along(&n_i));
+        let col: SymVec = motion.vec(&rate_along(&n_i));
         j_y.set_column(i, &col);
     }
     // P3 of Eq. 6 as G diag(k̇_J/k_J²) Gᵀ with G = K_c J_R shared by both columns: half the
@@ -206,6 +219,6 @@ pub fn stiffness_update_target(
     e_s: &SymVec,
     k_ps: f64,
 ) -> SymVec {
-    let task_rate = motion_rate_vec(k_c, &compliant_jacobian(j_rel, k_joint), j_rel_rate_tasks);
+    let task_rate = MotionRate::new(k_c, j_rel, k_joint).vec(j_rel_rate_tasks);
     sym_vec(k_desired_rate) - task_rate + e_s * k_ps
 }

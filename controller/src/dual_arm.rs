@@ -115,11 +115,9 @@ impl DualArmCell {
     /// the Jacobians.
     pub fn frames(&self, q: &CellVector) -> (Isometry3<f64>, Isometry3<f64>) {
         let (qa, qb) = split(q);
-        let arm_a = self.arm_a.forward(&qa);
-        let arm_b = self.arm_b.forward(&qb);
         (
-            self.t_world_base_a * arm_a.t_base_tip * self.t_flange_obj,
-            self.t_world_base_b * arm_b.t_base_tip * self.t_flange_tool,
+            self.t_world_base_a * self.arm_a.tip_pose(&qa) * self.t_flange_obj,
+            self.t_world_base_b * self.arm_b.tip_pose(&qb) * self.t_flange_tool,
         )
     }
 

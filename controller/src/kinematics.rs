@@ -45,6 +45,17 @@ impl SerialChain {
         }
     }
 
+    /// The tip pose of [`Self::forward`] alone, by the same products (so the same bits), without
+    /// the joint frames and axes a Jacobian needs: the controller's measured pose.
+    pub fn tip_pose(&self, q: &ArmVector) -> Isometry3<f64> {
+        let mut t = Isometry3::identity();
+        for (i, joint) in self.joints.iter().enumerate() {
+            t *= joint.origin;
+            t *= nalgebra::UnitQuaternion::from_axis_angle(&joint.axis, q[i]);
+        }
+        t * self.tip_offset()
+    }
+
     /// Pose of every link on the chain (name, `t_base_link`), base link first, tip last.
     pub fn link_poses(&self, q: &ArmVector) -> Vec<(String, Isometry3<f64>)> {
         let state = self.forward(q);

@@ -147,7 +147,7 @@ fn moving_arm_b_alone_moves_only_the_tool() {
 fn frames_are_the_full_states_poses_to_the_bit() {
     let cell = cell();
     let mut rng = Lcg(11);
-    for _ in 0..5 {
+    for _ in 0..50 {
         let q = rng.cell();
         let s = cell.state(&q);
         assert_eq!(cell.frames(&q), (s.t_world_obj, s.t_world_tool));
