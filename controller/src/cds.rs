@@ -45,8 +45,8 @@ pub fn stiffness_rate_from_motion(
 }
 
 /// The factors of −K_c [P + Pᵀ] K_c (Eq. 6's P1, P2) that do not depend on J̇_R, made once for
-/// the six J̇_R a tick needs: (J_R K_J⁻¹)ᵀ, −K_c and K_cᵀ, each the operand nalgebra formed
-/// inside every product before, so the same numbers.
+/// Eq. 9's five γ columns: (J_R K_J⁻¹)ᵀ, −K_c and K_cᵀ, each the operand nalgebra formed inside
+/// every product before, so the same numbers.
 struct MotionRate {
     /// (J_R K_J⁻¹)ᵀ, 14×6.
     jk_t: SMatrix<f64, CELL_DOF, 6>,
