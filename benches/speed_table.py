@@ -15,7 +15,10 @@ It prints one Markdown table (and writes it as JSON with ``--json PATH``):
   ticked along the task as the loop ticks it) against that model's free step;
 - a whole 8 s hole_z run (``cdsim run --no-record``, best of 3);
 - environment steps a second of ``cdsim.VecEnv`` (impedance actions, 10 ms, seeded random
-  actions) for 1, 2, … environments up to this machine's cores, and each count's speed-up;
+  actions) for 1, 2, … environments up to this machine's cores and for 2× and 4× as many, each
+  count's speed-up, and the *lockstep bound* up to the cores: the speed-up if a batched step
+  lasted as long as its slowest environment's step (drawn from one environment's step times)
+  and nothing else cost;
 - robosuite 1.5.2's TwoArmPegInHole (two Pandas, OSC at 20 Hz) stepped with random actions, in
   its own venv under ``~/.cache/cdsim-robosuite`` that this script makes (robosuite needs mujoco
   3.3.x; nothing of it reaches the test command), in environment steps and simulated seconds a
@@ -121,8 +124,9 @@ def whole_run() -> float:
     return best
 
 
-def env_steps(n: int, seconds: float) -> float:
-    """``cdsim.VecEnv`` of ``n`` environments: environment steps a second."""
+def env_steps(n: int, seconds: float, times: list | None = None) -> float:
+    """``cdsim.VecEnv`` of ``n`` environments: environment steps a second (and, into ``times``,
+    each step's wall time in seconds)."""
     import cdsim
 
     envs = cdsim.VecEnv(n, str(HOLE_Z))
@@ -134,12 +138,24 @@ def env_steps(n: int, seconds: float) -> float:
     for _ in range(10):
         envs.step(rng.uniform(-1.0, 1.0, shape))
     k, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
+    while (t := time.perf_counter()) - t0 < seconds:
         envs.step(rng.uniform(-1.0, 1.0, shape))
+        if times is not None:
+            times.append(time.perf_counter() - t)
         k += 1
     rate = k * n / (time.perf_counter() - t0)
     envs.close()
     return rate
+
+
+def lockstep_bound(times: list, n: int, draws: int = 200_000) -> float:
+    """The speed-up of ``n`` environments on ``n`` cores if a batched step lasted exactly as long
+    as the slowest of ``n`` independent single-environment steps (drawn from ``times``) and
+    nothing else cost: what stepping in lockstep allows, whatever the threads do."""
+    t = np.asarray(times)
+    rng = np.random.default_rng(0)
+    slowest = np.max(rng.choice(t, size=(draws, n)), axis=1)
+    return float(n * t.mean() / slowest.mean())
 
 
 def robosuite(seconds: float) -> dict:
@@ -168,12 +184,16 @@ def main() -> int:
     cap = capsule(a.capsule) if (a.capsule / "bench_cell.py").exists() else None
     run8 = whole_run()
     counts = sorted({1, *range(2, a.max_envs + 1, max(1, a.max_envs // 4))} | {a.max_envs})
+    # More environments than cores as well (their threads: one per core), where a step no longer
+    # waits for its slowest environment alone.
+    counts += [2 * a.max_envs, 4 * a.max_envs]
     # The counts in turn, `--rounds` times, the median of each: a shared VM's speed drifts
     # within a minute by more than the differences measured here.
     runs: dict[int, list[float]] = {n: [] for n in counts}
+    one_env_steps: list[float] = []
     for _ in range(a.rounds):
         for n in counts:
-            runs[n].append(env_steps(n, a.seconds / a.rounds))
+            runs[n].append(env_steps(n, a.seconds / a.rounds, one_env_steps if n == 1 else None))
     rates = {n: float(np.median(r)) for n, r in runs.items()}
     rs = None if a.no_robosuite else robosuite(a.seconds)
 
@@ -192,11 +212,19 @@ def main() -> int:
         cap_cells = f"{c:.1f} | {x / c:.2f}×" if c else "– | –"
         print(f"| {name} | {x:.1f} | {t:.1f} | {x / t:.2f}× | {cap_cells} |")
     print(f"\nA whole 8 s hole_z run (cdsim run --no-record, best of 3): {run8:.2f} s\n")
-    print(f"| environments | env steps/s (median of {a.rounds} turns) | × one | simulated s per s | turns |")
-    print("|---|---|---|---|---|")
+    bounds = {n: lockstep_bound(one_env_steps, n) for n in counts if 1 < n <= a.max_envs}
+    print(f"| environments | env steps/s (median of {a.rounds} turns) | × one | lockstep bound | "
+          "simulated s per s | turns |")
+    print("|---|---|---|---|---|---|")
     for n, r in rates.items():
         turns = " ".join(f"{x:.0f}" for x in runs[n])
-        print(f"| {n} | {r:.0f} | {r / rates[1]:.2f}× | {r * 0.01:.1f} | {turns} |")
+        bound = f"{bounds[n]:.2f}×" if n in bounds else "–"
+        print(f"| {n} | {r:.0f} | {r / rates[1]:.2f}× | {bound} | {r * 0.01:.1f} | {turns} |")
+    t1 = np.asarray(one_env_steps) * 1e6
+    print(f"\nOne environment's steps (µs): median {np.median(t1):.0f}, mean {t1.mean():.0f}, "
+          f"90th percentile {np.percentile(t1, 90):.0f}, 99th {np.percentile(t1, 99):.0f}. The lockstep "
+          "bound: the speed-up if a batched step took as long as the slowest of its environments' "
+          "steps, drawn independently from these, and nothing else.")
     if rs:
         sim_s = rs["steps_per_s"] / rs["control_freq"]
         ours_s = rates[1] * 0.01
@@ -205,7 +233,8 @@ def main() -> int:
               f"{ours_s / sim_s:.1f}× its simulated time")
     if a.json:
         a.json.write_text(json.dumps({"ticks": ours, "twin": mj, "capsule": cap, "run_8s": run8,
-                                      "env_steps": rates, "env_steps_turns": runs, "robosuite": rs}, indent=1))
+                                      "env_steps": rates, "env_steps_turns": runs, "lockstep_bound": bounds,
+                                      "robosuite": rs}, indent=1))
     return 0
 
 
