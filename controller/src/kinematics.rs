@@ -2,9 +2,9 @@
 //!
 //! Everything here is in the arm's base frame; [`express_in`] rotates a Jacobian into another frame.
 
-use nalgebra::{Isometry3, Rotation3, Vector3};
+use nalgebra::{Isometry3, Rotation3, UnitQuaternion, Vector3};
 
-use crate::{ARM_DOF, ArmJacobian, ArmVector, SerialChain};
+use crate::{ARM_DOF, ArmJacobian, ArmVector, RevoluteJoint, SerialChain};
 
 /// Poses of one arm at a joint configuration, all in the base frame.
 #[derive(Clone, Debug)]
@@ -32,9 +32,8 @@ impl SerialChain {
         let mut t_base_joint = [Isometry3::identity(); ARM_DOF];
         let mut axes = [Vector3::zeros(); ARM_DOF];
         for (i, joint) in self.joints.iter().enumerate() {
-            t *= joint.origin;
-            axes[i] = t.rotation * joint.axis.into_inner();
-            t *= nalgebra::UnitQuaternion::from_axis_angle(&joint.axis, q[i]);
+            let at_origin = through_joint(&mut t, joint, q[i]);
+            axes[i] = at_origin * joint.axis.into_inner();
             t_base_joint[i] = t;
         }
         let t_base_tip = t * self.tip_offset();
@@ -50,8 +49,7 @@ impl SerialChain {
     pub fn tip_pose(&self, q: &ArmVector) -> Isometry3<f64> {
         let mut t = Isometry3::identity();
         for (i, joint) in self.joints.iter().enumerate() {
-            t *= joint.origin;
-            t *= nalgebra::UnitQuaternion::from_axis_angle(&joint.axis, q[i]);
+            through_joint(&mut t, joint, q[i]);
         }
         t * self.tip_offset()
     }
@@ -70,6 +68,18 @@ impl SerialChain {
             })
             .collect()
     }
+}
+
+/// Carries `t` through `joint` at `angle`, its fixed origin and then its rotation; returns the
+/// rotation in between, which holds the joint's axis. The one product of the chain that
+/// [`SerialChain::forward`] and [`SerialChain::tip_pose`] share, so their tips agree to the bit.
+/// Always inlined: as a call per joint it cost a hole_z run 8 M instructions (+0.17 %).
+#[inline(always)]
+fn through_joint(t: &mut Isometry3<f64>, joint: &RevoluteJoint, angle: f64) -> UnitQuaternion<f64> {
+    *t *= joint.origin;
+    let at_origin = t.rotation;
+    *t *= UnitQuaternion::from_axis_angle(&joint.axis, angle);
+    at_origin
 }
 
 /// Geometric Jacobian of a point rigidly attached to the tip link, in the base frame.
