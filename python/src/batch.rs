@@ -1,21 +1,21 @@
 //! Many runs of one scenario stepped together: the core of `cdsim.SimBatch` (a command per run
 //! per tick, for a user's own loop) and of `cdsim.VecEnv` ([`crate::env`]).
 //!
-//! Each run ([`Cell`]) is stepped by one thread of the batch's pool at a time, with the GIL
-//! released for the whole batch's step. Runs share nothing, so run i's numbers are a single
-//! run's, bit for bit, whatever the batch's size and thread count.
+//! Each run ([`Cell`]) is stepped by one thread of the batch's pool ([`Lockstep`]) at a time,
+//! with the GIL released for the whole batch's step. Runs share nothing, so run i's numbers are
+//! a single run's, bit for bit, whatever the batch's size and thread count.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use cdsim::Scenario;
+use cdsim::run::lockstep::Lockstep;
 use cdsim::run::{PaperController, PlantKind, RunJob, Running, Summary};
 use cdsim_controller::interface::{
     Controller, Diagnostics as CdsDiagnostics, JointCommand, Measurement,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
-use rayon::prelude::*;
 
 use crate::errors::{self, Kind};
 use crate::layout::{CMD_LEN, OBS_LEN, Observation, floats, unpack_command};
@@ -227,13 +227,16 @@ impl Cell {
     }
 }
 
+/// A run, its observation and its status of one step, locked by the one thread that steps it.
+type StepSlot<'c> = Mutex<(&'c mut Option<Cell>, &'c mut [f64], Status)>;
+
 /// A scenario's runs, stepped together on a pool of threads.
 pub struct Cells {
     pub base: Scenario,
     plant: PlantKind,
     paper: bool,
     record: Option<PathBuf>,
-    pool: rayon::ThreadPool,
+    pool: Lockstep,
     pub cells: Vec<Option<Cell>>,
     /// The last observation of every run, `OBS_LEN` values each, run after run.
     pub obs: Vec<f64>,
@@ -267,10 +270,7 @@ impl Cells {
             Some(t) => t,
             None => n.min(cores),
         };
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .thread_name(|i| format!("cdsim-batch-{i}"))
-            .build()
+        let pool = Lockstep::new(threads, "cdsim-batch")
             .map_err(|e| errors::raise(Kind::Output, format!("the batch's threads: {e}")))?;
         Ok(Self {
             base,
@@ -288,7 +288,7 @@ impl Cells {
     }
 
     pub fn threads(&self) -> usize {
-        self.pool.current_num_threads()
+        self.pool.threads()
     }
 
     /// Checks a list of run indices.
@@ -320,17 +320,21 @@ impl Cells {
         let n = self.len();
         let (base, plant, paper) = (&self.base, self.plant, self.paper);
         let record = self.record.as_deref();
-        let started: Vec<cdsim::Result<Cell>> = py.detach(|| {
-            self.pool.install(|| {
-                index
-                    .par_iter()
-                    .zip(edits.par_iter())
-                    .map(|(&i, e)| {
-                        let scenario = base.with(e)?;
-                        Cell::start(scenario, plant, paper, record.map(|r| record_path(r, i, n)))
-                    })
-                    .collect()
+        let started: Vec<Mutex<Option<cdsim::Result<Cell>>>> =
+            index.iter().map(|_| Mutex::new(None)).collect();
+        py.detach(|| {
+            self.pool.run(index.len(), |k| {
+                let (i, e) = (index[k], &edits[k]);
+                let cell = base.with(e).and_then(|s| {
+                    Cell::start(s, plant, paper, record.map(|r| record_path(r, i, n)))
+                });
+                *started[k].lock().unwrap_or_else(|e| e.into_inner()) = Some(cell);
             })
+        });
+        let started = started.into_iter().map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .expect("the pool started every run")
         });
         for (&i, cell) in index.iter().zip(started) {
             let cell = cell.map_err(errors::of)?;
@@ -363,31 +367,28 @@ impl Cells {
                 "run {i} was never started: reset() first"
             )));
         }
-        let (cells, obs, pool) = (&mut self.cells, &mut self.obs, &self.pool);
-        let step = |i: usize, cell: &mut Option<Cell>, out: &mut [f64]| match cell {
-            Some(c) if active.is_none_or(|a| a[i]) => c.step(ticks, until_event, out),
-            _ => Status::Ended,
-        };
-        Ok(py.detach(|| {
-            // One run, or one thread: stepped on this thread, without waking the pool's worker
-            // and waiting for it each step (the same ticks, so the same numbers).
-            if cells.len() == 1 || pool.current_num_threads() == 1 {
-                return cells
-                    .iter_mut()
-                    .zip(obs.chunks_mut(OBS_LEN))
-                    .enumerate()
-                    .map(|(i, (cell, out))| step(i, cell, out))
-                    .collect();
-            }
-            pool.install(|| {
-                cells
-                    .par_iter_mut()
-                    .zip(obs.par_chunks_mut(OBS_LEN))
-                    .enumerate()
-                    .map(|(i, (cell, out))| step(i, cell, out))
-                    .collect()
+        let slots: Vec<StepSlot<'_>> = self
+            .cells
+            .iter_mut()
+            .zip(self.obs.chunks_mut(OBS_LEN))
+            .map(|(cell, out)| Mutex::new((cell, out, Status::Ended)))
+            .collect();
+        let pool = &self.pool;
+        py.detach(|| {
+            pool.run(slots.len(), |i| {
+                let mut slot = slots[i].lock().unwrap_or_else(|e| e.into_inner());
+                let (cell, out, status) = &mut *slot;
+                if let Some(c) = cell.as_mut()
+                    && active.is_none_or(|a| a[i])
+                {
+                    *status = c.step(ticks, until_event, out);
+                }
             })
-        }))
+        });
+        Ok(slots
+            .into_iter()
+            .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).2)
+            .collect())
     }
 
     /// Run `i`.

@@ -11,6 +11,7 @@ pub mod cost;
 pub mod interrupt;
 pub mod kinematic;
 pub mod link;
+pub mod lockstep;
 pub mod paper;
 pub mod progress;
 pub mod runner;
