@@ -79,6 +79,10 @@
 //!   times); a whole hole_z run 5,173,334,296 → 5,156,001,202 (0017) → 5,091,997,567 (0018);
 //!   `update_mass_matrix` 35.6 k → 31.5 k per arm and step. `benches/speed_table.py` twice:
 //!   free 32.8 / 30.7 µs, in contact 86.5 / 94.3 µs (a VM whose 8 s run read 0.98 / 1.52 s).
+//! - 2026-12-23, the workspace built with AVX2 (`.cargo/config.toml`, no FMA: the same numbers).
+//!   Five rounds alternating the SSE2 and AVX2 bench binaries, `-- '^physics_tick_(free|in_contact)$'
+//!   --warm-up-time 1 --measurement-time 2`, medians: free 18.80 → 18.14 µs (−3.5 %), in contact
+//!   54.2 → 48.4 µs (−11 %).
 
 use cdsim::interface::plant::{ContactReading, Plant};
 use cdsim::physics::PhysicsPlant;

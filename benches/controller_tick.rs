@@ -40,6 +40,11 @@
 //!   −13.1 %), the whole run 5.091 → 4.994 G. Five rounds alternating the binaries, `-- cds_cms
 //!   --warm-up-time 1 --measurement-time 2`, medians: `controller_tick/cds_cms` 12.61 → 11.21
 //!   µs, `controller_tick_in_loop/cds_cms` 11.35 → 10.02 µs (a VM that was quiet, then not).
+//! - 2026-12-23, the workspace built with AVX2 (`.cargo/config.toml`; no FMA, so the same
+//!   numbers: the 27 shipped scenarios' summaries byte for byte, `cdsim check` of all 81 pinned
+//!   runs). Five rounds alternating the SSE2 and AVX2 bench binaries, `-- cds_cms --warm-up-time 1
+//!   --measurement-time 2`, medians: `controller_tick/cds_cms` 10.77 → 9.35 µs (−13 %),
+//!   `controller_tick_in_loop/cds_cms` 9.94 → 8.82 µs (−11 %).
 
 use cdsim::run::{PaperController, Run};
 use cdsim_controller::Matrix6;
