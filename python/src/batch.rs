@@ -322,8 +322,9 @@ impl Cells {
         let record = self.record.as_deref();
         let started: Vec<Mutex<Option<cdsim::Result<Cell>>>> =
             index.iter().map(|_| Mutex::new(None)).collect();
+        let pool = &mut self.pool;
         py.detach(|| {
-            self.pool.run(index.len(), |k| {
+            pool.run(index.len(), |k| {
                 let (i, e) = (index[k], &edits[k]);
                 let cell = base.with(e).and_then(|s| {
                     Cell::start(s, plant, paper, record.map(|r| record_path(r, i, n)))
@@ -373,7 +374,7 @@ impl Cells {
             .zip(self.obs.chunks_mut(OBS_LEN))
             .map(|(cell, out)| Mutex::new((cell, out, Status::Ended)))
             .collect();
-        let pool = &self.pool;
+        let pool = &mut self.pool;
         py.detach(|| {
             pool.run(slots.len(), |i| {
                 let mut slot = slots[i].lock().unwrap_or_else(|e| e.into_inner());

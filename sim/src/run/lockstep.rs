@@ -101,7 +101,8 @@ impl Lockstep {
 
     /// Calls `job(i)` once for every `i` in `0..n`, on the pool's threads, and returns when all
     /// have returned. A panic in any of them is raised here, after the others are done.
-    pub fn run(&self, n: usize, job: impl Fn(usize) + Sync) {
+    /// `&mut self`: one call at a time, which the shared counters and the job slot rely on.
+    pub fn run(&mut self, n: usize, job: impl Fn(usize) + Sync) {
         if self.workers.is_empty() || n <= 1 {
             (0..n).for_each(job);
             return;
@@ -188,7 +189,7 @@ mod tests {
     #[test]
     fn each_index_once_per_call() {
         for threads in [1, 2, 3, 5] {
-            let pool = Lockstep::new(threads, "test").unwrap();
+            let mut pool = Lockstep::new(threads, "test").unwrap();
             assert_eq!(pool.threads(), threads);
             for n in [0, 1, 2, 3, 7, 64] {
                 for _ in 0..50 {
@@ -205,7 +206,7 @@ mod tests {
     /// Workers asleep past `SPIN` are woken by the next call.
     #[test]
     fn wakes_sleeping_workers() {
-        let pool = Lockstep::new(3, "test").unwrap();
+        let mut pool = Lockstep::new(3, "test").unwrap();
         let seen = Mutex::new(std::collections::HashSet::new());
         for _ in 0..3 {
             thread::sleep(SPIN * 4);
@@ -220,7 +221,7 @@ mod tests {
 
     #[test]
     fn a_panic_in_a_job_is_raised_by_run_and_the_pool_goes_on() {
-        let pool = Lockstep::new(2, "test").unwrap();
+        let mut pool = Lockstep::new(2, "test").unwrap();
         let r = panic::catch_unwind(AssertUnwindSafe(|| {
             pool.run(8, |i| {
                 if i == 5 {
