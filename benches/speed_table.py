@@ -16,7 +16,8 @@ It prints one Markdown table (and writes it as JSON with ``--json PATH``):
 - a whole 8 s hole_z run (``cdsim run --no-record``, best of 3);
 - environment steps a second of ``cdsim.VecEnv`` (impedance actions, 10 ms, seeded random
   actions) for 1, 2, … environments up to this machine's cores and for 2× and 4× as many, each
-  count's speed-up, and the *lockstep bound* up to the cores: the speed-up if a batched step
+  count's speed-up (the median of the rounds' own ratios, and the ratio of the medians), and
+  the *lockstep bound* up to the cores: the speed-up if a batched step
   lasted as long as its slowest environment's step (drawn from one environment's step times)
   and nothing else cost;
 - robosuite 1.5.2's TwoArmPegInHole (two Pandas, OSC at 20 Hz) stepped with random actions, in
@@ -158,6 +159,13 @@ def lockstep_bound(times: list, n: int, draws: int = 200_000) -> float:
     return float(n * t.mean() / slowest.mean())
 
 
+def paired_speedup(turns: list, one: list) -> float:
+    """``n`` environments against one, as the median over rounds of each round's own ratio: a
+    round measures every count within seconds, so the VM's drift between rounds (±10 % on a
+    shared VM) cancels, where a ratio of the two medians would keep it."""
+    return float(np.median(np.asarray(turns) / np.asarray(one)))
+
+
 def robosuite(seconds: float) -> dict:
     py = ROBOSUITE_VENV / "bin" / "python"
     if not py.exists():
@@ -213,13 +221,15 @@ def main() -> int:
         print(f"| {name} | {x:.1f} | {t:.1f} | {x / t:.2f}× | {cap_cells} |")
     print(f"\nA whole 8 s hole_z run (cdsim run --no-record, best of 3): {run8:.2f} s\n")
     bounds = {n: lockstep_bound(one_env_steps, n) for n in counts if 1 < n <= a.max_envs}
-    print(f"| environments | env steps/s (median of {a.rounds} turns) | × one | lockstep bound | "
-          "simulated s per s | turns |")
-    print("|---|---|---|---|---|---|")
+    speedups = {n: paired_speedup(runs[n], runs[1]) for n in counts}
+    print(f"| environments | env steps/s (median of {a.rounds} turns) | × one (median of the rounds' "
+          "ratios) | ratio of the medians | lockstep bound | simulated s per s | turns |")
+    print("|---|---|---|---|---|---|---|")
     for n, r in rates.items():
         turns = " ".join(f"{x:.0f}" for x in runs[n])
         bound = f"{bounds[n]:.2f}×" if n in bounds else "–"
-        print(f"| {n} | {r:.0f} | {r / rates[1]:.2f}× | {bound} | {r * 0.01:.1f} | {turns} |")
+        print(f"| {n} | {r:.0f} | {speedups[n]:.2f}× | {r / rates[1]:.2f}× | {bound} | {r * 0.01:.1f} | "
+              f"{turns} |")
     t1 = np.asarray(one_env_steps) * 1e6
     print(f"\nOne environment's steps (µs): median {np.median(t1):.0f}, mean {t1.mean():.0f}, "
           f"90th percentile {np.percentile(t1, 90):.0f}, 99th {np.percentile(t1, 99):.0f}. The lockstep "
@@ -233,7 +243,8 @@ def main() -> int:
               f"{ours_s / sim_s:.1f}× its simulated time")
     if a.json:
         a.json.write_text(json.dumps({"ticks": ours, "twin": mj, "capsule": cap, "run_8s": run8,
-                                      "env_steps": rates, "env_steps_turns": runs, "lockstep_bound": bounds,
+                                      "env_steps": rates, "env_steps_turns": runs, "speedup": speedups,
+                                      "lockstep_bound": bounds,
                                       "robosuite": rs}, indent=1))
     return 0
 
