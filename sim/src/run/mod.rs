@@ -3,7 +3,8 @@
 //! recorder and the observers ([`progress`], [`interrupt`], the [`cost`] limit) from a scenario,
 //! and [`closed_loop`] runs them tick by tick, the controller reading the plant through the
 //! scenario's [`sensors`] and its commands going to the plant through the [`link`]. The contracts they meet in are in
-//! [`crate::interface`]; the summary is [`crate::metrics::summary`].
+//! [`crate::interface`]; the summary is [`crate::metrics::summary`]. [`lockstep`] is the pool
+//! that steps a batch of runs together (Python's `VecEnv` and `SimBatch`).
 
 pub mod closed_loop;
 pub mod controllers;
