@@ -17,9 +17,8 @@ It prints one Markdown table (and writes it as JSON with ``--json PATH``):
 - environment steps a second of ``cdsim.VecEnv`` (impedance actions, 10 ms, seeded random
   actions) for 1, 2, … environments up to this machine's cores and for 2× and 4× as many, each
   count's speed-up (the median of the rounds' own ratios, and the ratio of the medians), and
-  the *lockstep bound* up to the cores: the speed-up if a batched step
-  lasted as long as its slowest environment's step (drawn from one environment's step times)
-  and nothing else cost;
+  the *lockstep bound* up to the cores: the speed-up if a batched step lasted as long as its
+  slowest environment's step (drawn from one environment's step times) and nothing else cost;
 - robosuite 1.5.2's TwoArmPegInHole (two Pandas, OSC at 20 Hz) stepped with random actions, in
   its own venv under ``~/.cache/cdsim-robosuite`` that this script makes (robosuite needs mujoco
   3.3.x; nothing of it reaches the test command), in environment steps and simulated seconds a
@@ -195,8 +194,9 @@ def main() -> int:
     # More environments than cores as well (their threads: one per core), where a step no longer
     # waits for its slowest environment alone.
     counts += [2 * a.max_envs, 4 * a.max_envs]
-    # The counts in turn, `--rounds` times, the median of each: a shared VM's speed drifts
-    # within a minute by more than the differences measured here.
+    # The counts in turn, `--rounds` times: a shared VM's speed drifts within a minute by more
+    # than the differences measured here, so each count's rate is the median of its rounds and
+    # its speed-up the median of the rounds' own ratios (`paired_speedup`).
     runs: dict[int, list[float]] = {n: [] for n in counts}
     one_env_steps: list[float] = []
     for _ in range(a.rounds):
@@ -244,8 +244,7 @@ def main() -> int:
     if a.json:
         a.json.write_text(json.dumps({"ticks": ours, "twin": mj, "capsule": cap, "run_8s": run8,
                                       "env_steps": rates, "env_steps_turns": runs, "speedup": speedups,
-                                      "lockstep_bound": bounds,
-                                      "robosuite": rs}, indent=1))
+                                      "lockstep_bound": bounds, "robosuite": rs}, indent=1))
     return 0
 
 
