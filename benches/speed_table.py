@@ -22,7 +22,9 @@ It prints one Markdown table (and writes it as JSON with ``--json PATH``):
 - robosuite 1.5.2's TwoArmPegInHole (two Pandas, OSC at 20 Hz) stepped with random actions, in
   its own venv under ``~/.cache/cdsim-robosuite`` that this script makes (robosuite needs mujoco
   3.3.x; nothing of it reaches the test command), in environment steps and simulated seconds a
-  second; cdsim's one environment against it.
+  second; cdsim's one environment against it, at the paper's 1 ms tick and at robosuite's own
+  2 ms step (``controller.rate_hz = 500``; what that tick moves: ``cdsim converge``'s tick-rate
+  rows, docs/physics.md).
 
 Needs ``pip install ./python[gym] mujoco`` in the running Python and the Rust toolchain.
 """
@@ -44,6 +46,8 @@ ROOT = Path(__file__).resolve().parent.parent
 TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 HOLE_Z = ROOT / "assets" / "scenarios" / "hole_z.toml"
 ROBOSUITE_VENV = Path.home() / ".cache" / "cdsim-robosuite"
+# robosuite's MuJoCo step (2 ms) as cdsim's tick: the like-for-like rate beside the paper's 1 kHz.
+ROBOSUITE_TICK_HZ = 500.0
 
 ROBOSUITE_PROBE = r"""
 import json, sys, time
@@ -124,12 +128,13 @@ def whole_run() -> float:
     return best
 
 
-def env_steps(n: int, seconds: float, times: list | None = None) -> float:
+def env_steps(n: int, seconds: float, times: list | None = None, tick_hz: float | None = None) -> float:
     """``cdsim.VecEnv`` of ``n`` environments: environment steps a second (and, into ``times``,
-    each step's wall time in seconds)."""
+    each step's wall time in seconds), at the scenario's tick or at ``tick_hz``."""
     import cdsim
 
-    envs = cdsim.VecEnv(n, str(HOLE_Z))
+    overrides = {"controller.rate_hz": tick_hz} if tick_hz else None
+    envs = cdsim.VecEnv(n, str(HOLE_Z), overrides=overrides)
     envs.reset(seed=0)
     # Uniform random actions drawn as the robosuite probe draws its own (Box.sample's own cost,
     # ~0.1 ms a call, would be the policy's, not the simulator's).
@@ -199,10 +204,13 @@ def main() -> int:
     # its speed-up the median of the rounds' own ratios (`paired_speedup`).
     runs: dict[int, list[float]] = {n: [] for n in counts}
     one_env_steps: list[float] = []
+    coarse: list[float] = []
     for _ in range(a.rounds):
         for n in counts:
             runs[n].append(env_steps(n, a.seconds / a.rounds, one_env_steps if n == 1 else None))
+        coarse.append(env_steps(1, a.seconds / a.rounds, tick_hz=ROBOSUITE_TICK_HZ))
     rates = {n: float(np.median(r)) for n, r in runs.items()}
+    coarse_rate = float(np.median(coarse))
     rs = None if a.no_robosuite else robosuite(a.seconds)
 
     rows = [
@@ -240,11 +248,16 @@ def main() -> int:
         ours_s = rates[1] * 0.01
         print(f"\nrobosuite {rs['robosuite']} TwoArmPegInHole, random actions: {rs['steps_per_s']:.1f} env steps/s, "
               f"{sim_s:.2f} simulated s per s; one cdsim environment: {rates[1] / rs['steps_per_s']:.0f}× its steps, "
-              f"{ours_s / sim_s:.1f}× its simulated time")
+              f"{ours_s / sim_s:.1f}× its simulated time; at robosuite's own 2 ms step "
+              f"({coarse_rate:.0f} env steps/s, median of {a.rounds} turns): {coarse_rate * 0.01 / sim_s:.1f}× "
+              "its simulated time")
     if a.json:
         a.json.write_text(json.dumps({"ticks": ours, "twin": mj, "capsule": cap, "run_8s": run8,
                                       "env_steps": rates, "env_steps_turns": runs, "speedup": speedups,
-                                      "lockstep_bound": bounds, "robosuite": rs}, indent=1))
+                                      "lockstep_bound": bounds, "robosuite": rs,
+                                      "env_steps_robosuite_tick": {"tick_hz": ROBOSUITE_TICK_HZ,
+                                                                   "steps_per_s": coarse_rate,
+                                                                   "turns": coarse}}, indent=1))
     return 0
 
 

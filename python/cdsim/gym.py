@@ -221,7 +221,9 @@ class PegInHoleEnv(gymnasium.Env):
     compensated, friction and F/T sensing at the peg).
 
     **Time.** An env step is ``control_period`` seconds (default 10 ms): a whole number of the
-    scenario's control ticks (1 ms), each with the command the action set.
+    scenario's control ticks (1 ms), each with the command the action set. A coarser tick trades
+    force accuracy for speed: ``overrides={"controller.rate_hz": 500.0}`` is robosuite's 2 ms
+    step (what it moves: ``cdsim converge``'s tick-rate rows, docs/physics.md).
 
     **Actions** (``action=`` at ``make`` time), ``Box(-1, 1)``:
 

@@ -83,23 +83,28 @@ enum Command {
         #[arg(long)]
         summaries: Option<PathBuf>,
     },
-    /// How the contact metrics move with the physics' resolution (substeps, prediction distance,
-    /// active-contact distance, contact stiffness), one setting at a time, each against its finest value.
+    /// How the contact metrics move with the physics' resolution (tick rate, substeps, prediction
+    /// distance, active-contact distance, contact stiffness), one setting at a time, each against
+    /// its finest value.
     Converge {
         /// Scenario file (TOML).
         scenario: PathBuf,
+        /// Loop tick rates to try, Hz (`controller.rate_hz`: the physics' step and the
+        /// controller's period; the last is the reference).
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [250.0, 500.0, 1000.0, 2000.0, 4000.0])]
+        rate_hz: Vec<f64>,
         /// Substeps per control tick to try (the last is the reference).
-        #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 4, 8, 16])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [1, 2, 4, 8, 16])]
         substeps: Vec<usize>,
         /// Contact prediction distances to try, m (the last is the reference).
-        #[arg(long, value_delimiter = ',', default_values_t = [0.0005, 0.001, 0.002, 0.004])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [0.0005, 0.001, 0.002, 0.004])]
         prediction: Vec<f64>,
         /// Distances within which a contact always reaches the solver, m (the last, the
         /// prediction distance, keeps every contact: the reference).
-        #[arg(long, value_delimiter = ',', default_values_t = [0.000025, 0.00005, 0.0001, 0.0002, 0.0005])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [0.000025, 0.00005, 0.0001, 0.0002, 0.0005])]
         active_contact: Vec<f64>,
         /// Contact natural frequencies to try, Hz (the last is the reference).
-        #[arg(long, value_delimiter = ',', default_values_t = [120.0, 240.0, 480.0, 960.0])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [120.0, 240.0, 480.0, 960.0])]
         contact_hz: Vec<f64>,
         /// Also write the rows as JSON here.
         #[arg(long)]
@@ -363,6 +368,7 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
         )?),
         Command::Converge {
             scenario,
+            rate_hz,
             substeps,
             prediction,
             active_contact,
@@ -371,6 +377,7 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
         } => {
             use crate::studies::converge::Knob;
             let axes = vec![
+                (Knob::TickRate, rate_hz),
                 (Knob::Substeps, substeps.iter().map(|&n| n as f64).collect()),
                 (Knob::PredictionDistance, prediction),
                 (Knob::ActiveContactDistance, active_contact),

@@ -487,6 +487,8 @@ fn converge_tabulates_each_setting_against_its_finest_value() {
     let out = cdsim(&[
         "converge",
         &assets().join("scenarios/hole_z.toml").to_string_lossy(),
+        "--rate-hz",
+        "500,1000",
         "--substeps",
         "2,4",
         "--prediction",
@@ -505,15 +507,19 @@ fn converge_tabulates_each_setting_against_its_finest_value() {
     );
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("| `physics.substeps` | 2 |"), "{table}");
+    assert!(table.contains("| `controller.rate_hz` | 500 |"), "{table}");
     let rows: Vec<serde_json::Value> =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(rows.len(), 5, "{rows:?}");
+    assert_eq!(rows.len(), 7, "{rows:?}");
     // The finest value of each setting is its own reference; the coarser one differs from it.
-    for i in [1, 2, 3, 4] {
+    for i in [1, 3, 4, 5, 6] {
         assert_eq!(rows[i]["max_force_deviation"], 0.0, "{:?}", rows[i]);
     }
-    let coarse = rows[0]["max_force_deviation"].as_f64().unwrap();
-    assert!(coarse > 0.0 && coarse < 1.0, "2 vs 4 substeps: {coarse}");
+    for (i, what) in [(0, "500 vs 1000 Hz"), (2, "2 vs 4 substeps")] {
+        let coarse = rows[i]["max_force_deviation"].as_f64().unwrap();
+        assert!(coarse > 0.0 && coarse < 1.0, "{what}: {coarse}");
+    }
+    assert_eq!(rows[0]["knob"], "tick_rate", "{:?}", rows[0]);
     assert!(rows.iter().all(|r| r["success"] == true), "{rows:?}");
     // Each row carries the two physical checks of Eq. 3 at its setting.
     for r in &rows {

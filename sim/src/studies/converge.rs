@@ -1,11 +1,12 @@
 //! `cdsim converge`: how the contact metrics move with the physics' resolution. One setting is
-//! varied at a time around the scenario's own (physics substeps per tick, contact prediction
-//! distance, the distance within which contacts always reach the solver, contact stiffness),
-//! every run in the physics with the scenario's mode, and each metric is compared with the
-//! finest value of that setting (most substeps, largest prediction and active distances,
-//! stiffest contacts), the closest the engine gets to converged; each row also carries
-//! the two physical checks of Eq. 3 at that setting (probe-stiffness, and the F/T at rest against
-//! K_c·Δx). The defaults are chosen from this table (docs/physics.md).
+//! varied at a time around the scenario's own (the loop's tick rate, physics substeps per tick,
+//! contact prediction distance, the distance within which contacts always reach the solver,
+//! contact stiffness), every run in the physics with the scenario's mode, and each metric is
+//! compared with the finest value of that setting (the fastest tick, most substeps, largest
+//! prediction and active distances, stiffest contacts), the closest the engine gets to
+//! converged; each row also carries the two physical checks of Eq. 3 at that setting
+//! (probe-stiffness, and the F/T at rest against K_c·Δx). The defaults are chosen from this
+//! table (docs/physics.md).
 
 use std::io::Write;
 use std::time::Instant;
@@ -22,6 +23,9 @@ use crate::studies::probe;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Knob {
+    /// `controller.rate_hz`: the loop's tick, so the physics' step and the controller's period
+    /// at once (a coarser tick is what a learning loop would buy speed with).
+    TickRate,
     /// `physics.substeps`.
     Substeps,
     /// `physics.prediction_distance` (m).
@@ -37,6 +41,7 @@ impl Knob {
     /// The scenario field.
     pub fn field(self) -> &'static str {
         match self {
+            Knob::TickRate => "controller.rate_hz",
             Knob::Substeps => "physics.substeps",
             Knob::PredictionDistance => "physics.prediction_distance",
             Knob::ActiveContactDistance => "physics.active_contact_distance",
@@ -53,6 +58,7 @@ impl Knob {
             });
         }
         scenario.edited(|s| match self {
+            Knob::TickRate => s.controller.cds.rate_hz = v,
             Knob::Substeps => s.physics.substeps = v as usize,
             Knob::PredictionDistance => s.physics.prediction_distance = v,
             Knob::ActiveContactDistance => s.physics.active_contact_distance = v,
@@ -71,6 +77,7 @@ impl Default for Study {
     fn default() -> Self {
         Self {
             axes: vec![
+                (Knob::TickRate, vec![250.0, 500.0, 1000.0, 2000.0, 4000.0]),
                 (Knob::Substeps, vec![1.0, 2.0, 4.0, 8.0, 16.0]),
                 (Knob::PredictionDistance, vec![0.0005, 0.001, 0.002, 0.004]),
                 (
