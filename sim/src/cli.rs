@@ -85,7 +85,7 @@ enum Command {
     },
     /// How the contact metrics move with the physics' resolution (tick rate, substeps, prediction
     /// distance, active-contact distance, contact stiffness), one setting at a time, each against
-    /// its finest value.
+    /// its finest value; a setting given without a list (`--substeps`) is left out.
     Converge {
         /// Scenario file (TOML).
         scenario: PathBuf,
