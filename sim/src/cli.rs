@@ -9,6 +9,7 @@ use crate::record::RecorderOptions;
 use crate::run::{PlantKind, Registration, Registry, RunJob};
 use crate::scenario::Scenario;
 use crate::studies::baseline;
+use crate::studies::converge::{Knob, Study};
 use crate::studies::inspect::{InspectReport, Overrides};
 use anyhow::Result;
 use cdsim_controller::controller::Mode;
@@ -91,20 +92,20 @@ enum Command {
         scenario: PathBuf,
         /// Loop tick rates to try, Hz (`controller.rate_hz`: the physics' step and the
         /// controller's period; the last is the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [250.0, 500.0, 1000.0, 2000.0, 4000.0])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::TickRate))]
         rate_hz: Vec<f64>,
         /// Substeps per control tick to try (the last is the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [1, 2, 4, 8, 16])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::Substeps).into_iter().map(|n| n as usize))]
         substeps: Vec<usize>,
         /// Contact prediction distances to try, m (the last is the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [0.0005, 0.001, 0.002, 0.004])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::PredictionDistance))]
         prediction: Vec<f64>,
         /// Distances within which a contact always reaches the solver, m (the last, the
         /// prediction distance, keeps every contact: the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [0.000025, 0.00005, 0.0001, 0.0002, 0.0005])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::ActiveContactDistance))]
         active_contact: Vec<f64>,
         /// Contact natural frequencies to try, Hz (the last is the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = [120.0, 240.0, 480.0, 960.0])]
+        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::ContactFrequency))]
         contact_hz: Vec<f64>,
         /// Also write the rows as JSON here.
         #[arg(long)]
@@ -375,7 +376,6 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             contact_hz,
             json,
         } => {
-            use crate::studies::converge::Knob;
             let axes = vec![
                 (Knob::TickRate, rate_hz),
                 (Knob::Substeps, substeps.iter().map(|&n| n as f64).collect()),
@@ -539,10 +539,10 @@ fn print<T: serde::Serialize + std::fmt::Display>(report: &T, json: bool) -> Res
 /// `cdsim converge`: the settings given (an empty list is left out), each against its finest.
 fn converge(
     s: &Scenario,
-    axes: Vec<(crate::studies::converge::Knob, Vec<f64>)>,
+    axes: Vec<(Knob, Vec<f64>)>,
     json: Option<&std::path::Path>,
 ) -> Result<()> {
-    let study = crate::studies::converge::Study {
+    let study = Study {
         axes: axes.into_iter().filter(|(_, v)| !v.is_empty()).collect(),
     };
     crate::studies::converge::run(s, &study, &mut std::io::stdout(), json)?;

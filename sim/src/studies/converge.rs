@@ -90,6 +90,18 @@ impl Default for Study {
     }
 }
 
+impl Study {
+    /// The default study's values of `knob` (the CLI's defaults; empty for a knob it leaves out).
+    pub fn default_values(knob: Knob) -> Vec<f64> {
+        Self::default()
+            .axes
+            .into_iter()
+            .find(|(k, _)| *k == knob)
+            .map(|(_, v)| v)
+            .unwrap_or_default()
+    }
+}
+
 /// The metrics of one run of the study.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
