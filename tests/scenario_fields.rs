@@ -213,6 +213,7 @@ const CHANGES: &[Change] = &[
     change("task.hole_position_error", "[0.0, 0.0005]", World),
     change("task.hole_orientation_error", "[0.005, 0.0]", World),
     change("physics.substeps", "2", World),
+    change("physics.stabilization_iterations", "4", World),
     change("physics.damping_ratio", "1.0", World),
     change("physics.friction", "0.2", World),
     change("physics.prediction_distance", "0.001", World),

@@ -84,33 +84,11 @@ enum Command {
         #[arg(long)]
         summaries: Option<PathBuf>,
     },
-    /// How the contact metrics move with the physics' resolution (tick rate, substeps, prediction
-    /// distance, active-contact distance, contact stiffness), one setting at a time, each against
-    /// its finest value; a setting given without a list (`--substeps`) is left out.
-    Converge {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Loop tick rates to try, Hz (`controller.rate_hz`: the physics' step and the
-        /// controller's period; the last is the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::TickRate))]
-        rate_hz: Vec<f64>,
-        /// Substeps per control tick to try (the last is the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::Substeps).into_iter().map(|n| n as usize))]
-        substeps: Vec<usize>,
-        /// Contact prediction distances to try, m (the last is the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::PredictionDistance))]
-        prediction: Vec<f64>,
-        /// Distances within which a contact always reaches the solver, m (the last, the
-        /// prediction distance, keeps every contact: the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::ActiveContactDistance))]
-        active_contact: Vec<f64>,
-        /// Contact natural frequencies to try, Hz (the last is the reference).
-        #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::ContactFrequency))]
-        contact_hz: Vec<f64>,
-        /// Also write the rows as JSON here.
-        #[arg(long)]
-        json: Option<PathBuf>,
-    },
+    /// How the contact metrics move with the physics' resolution (tick rate, substeps, friction's
+    /// solver passes, prediction distance, active-contact distance, contact stiffness), one
+    /// setting at a time, each against its finest value; a setting given without a list
+    /// (`--substeps`) is left out.
+    Converge(ConvergeArgs),
     /// Run a scenario over a grid and random draws of its fields, every case in the physics on
     /// all cores; `cdsim sweep merge` joins shards.
     #[command(args_conflicts_with_subcommands = true)]
@@ -212,6 +190,36 @@ struct RunArgs {
     /// by `cdsim inspect`).
     #[arg(long, default_value_t = crate::run::cost::DEFAULT_MAX_MINUTES)]
     max_minutes: f64,
+}
+
+#[derive(clap::Args)]
+struct ConvergeArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Loop tick rates to try, Hz (`controller.rate_hz`: the physics' step and the
+    /// controller's period; the last is the reference).
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::TickRate))]
+    rate_hz: Vec<f64>,
+    /// Substeps per control tick to try (the last is the reference).
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::Substeps))]
+    substeps: Vec<f64>,
+    /// The solver's unbiased passes per physics step to try (`physics.stabilization_iterations`,
+    /// the passes that solve friction; the last is the reference).
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::StabilizationIterations))]
+    stabilization: Vec<f64>,
+    /// Contact prediction distances to try, m (the last is the reference).
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::PredictionDistance))]
+    prediction: Vec<f64>,
+    /// Distances within which a contact always reaches the solver, m (the last, the
+    /// prediction distance, keeps every contact: the reference).
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::ActiveContactDistance))]
+    active_contact: Vec<f64>,
+    /// Contact natural frequencies to try, Hz (the last is the reference).
+    #[arg(long, value_delimiter = ',', num_args = 0.., default_values_t = Study::default_values(Knob::ContactFrequency))]
+    contact_hz: Vec<f64>,
+    /// Also write the rows as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -367,24 +375,7 @@ fn dispatch(command: Command, registry: &Registry) -> Result<()> {
             registry,
             &mut std::io::stdout(),
         )?),
-        Command::Converge {
-            scenario,
-            rate_hz,
-            substeps,
-            prediction,
-            active_contact,
-            contact_hz,
-            json,
-        } => {
-            let axes = vec![
-                (Knob::TickRate, rate_hz),
-                (Knob::Substeps, substeps.iter().map(|&n| n as f64).collect()),
-                (Knob::PredictionDistance, prediction),
-                (Knob::ActiveContactDistance, active_contact),
-                (Knob::ContactFrequency, contact_hz),
-            ];
-            converge(&registry.load(&scenario)?, axes, json.as_deref())
-        }
+        Command::Converge(args) => converge(&registry.load(&args.scenario)?, args),
         Command::Sweep { action, args } => match (action, args) {
             (Some(SweepAction::Merge { dirs, out }), _) => merge(&dirs, &out),
             (None, Some(args)) => sweep(args, registry),
@@ -537,15 +528,19 @@ fn print<T: serde::Serialize + std::fmt::Display>(report: &T, json: bool) -> Res
 }
 
 /// `cdsim converge`: the settings given (an empty list is left out), each against its finest.
-fn converge(
-    s: &Scenario,
-    axes: Vec<(Knob, Vec<f64>)>,
-    json: Option<&std::path::Path>,
-) -> Result<()> {
+fn converge(s: &Scenario, a: ConvergeArgs) -> Result<()> {
+    let axes = [
+        (Knob::TickRate, a.rate_hz),
+        (Knob::Substeps, a.substeps),
+        (Knob::StabilizationIterations, a.stabilization),
+        (Knob::PredictionDistance, a.prediction),
+        (Knob::ActiveContactDistance, a.active_contact),
+        (Knob::ContactFrequency, a.contact_hz),
+    ];
     let study = Study {
         axes: axes.into_iter().filter(|(_, v)| !v.is_empty()).collect(),
     };
-    crate::studies::converge::run(s, &study, &mut std::io::stdout(), json)?;
+    crate::studies::converge::run(s, &study, &mut std::io::stdout(), a.json.as_deref())?;
     Ok(())
 }
 

@@ -221,6 +221,18 @@ const REJECTED: &[(&str, Edit, &[&str])] = &[
         |s| set(s, "physics", "substeps", toml::Value::Integer(0)),
         &["physics.substeps"],
     ),
+    (
+        "zero stabilization iterations",
+        |s| {
+            set(
+                s,
+                "physics",
+                "stabilization_iterations",
+                toml::Value::Integer(0),
+            )
+        },
+        &["physics.stabilization_iterations"],
+    ),
 ];
 
 #[test]
@@ -491,6 +503,8 @@ fn converge_tabulates_each_setting_against_its_finest_value() {
         "500,1000",
         "--substeps",
         "2,4",
+        "--stabilization",
+        "1,2",
         "--prediction",
         "0.002",
         "--active-contact",
@@ -508,14 +522,22 @@ fn converge_tabulates_each_setting_against_its_finest_value() {
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("| `physics.substeps` | 2 |"), "{table}");
     assert!(table.contains("| `controller.rate_hz` | 500 |"), "{table}");
+    assert!(
+        table.contains("| `physics.stabilization_iterations` | 1 |"),
+        "{table}"
+    );
     let rows: Vec<serde_json::Value> =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(rows.len(), 7, "{rows:?}");
+    assert_eq!(rows.len(), 9, "{rows:?}");
     // The finest value of each setting is its own reference; the coarser one differs from it.
-    for i in [1, 3, 4, 5, 6] {
+    for i in [1, 3, 5, 6, 7, 8] {
         assert_eq!(rows[i]["max_force_deviation"], 0.0, "{:?}", rows[i]);
     }
-    for (i, what) in [(0, "500 vs 1000 Hz"), (2, "2 vs 4 substeps")] {
+    for (i, what) in [
+        (0, "500 vs 1000 Hz"),
+        (2, "2 vs 4 substeps"),
+        (4, "1 vs 2 unbiased passes"),
+    ] {
         let coarse = rows[i]["max_force_deviation"].as_f64().unwrap();
         assert!(coarse > 0.0 && coarse < 1.0, "{what}: {coarse}");
     }

@@ -70,6 +70,7 @@ pub fn empty_world(spec: &PhysicsSpec, contact_hz: f64, units: &Units) -> Physic
     // The "normalized" lengths below are in metres: rapier multiplies them by this.
     ip.length_unit = units.per_metre as Real;
     ip.num_solver_iterations = 1;
+    ip.num_internal_stabilization_iterations = spec.stabilization_iterations;
     // Recycled contacts go stale: the peg sticks at the mouth (docs/physics.md, convergence).
     ip.contact_recycling = false;
     ip.contact_clustering = false;

@@ -318,6 +318,12 @@ impl PhysicsSpec {
                 format!("{} is not in 1..=100", self.substeps),
             ));
         }
+        if self.stabilization_iterations == 0 || self.stabilization_iterations > 100 {
+            return Err(invalid(
+                "physics.stabilization_iterations",
+                format!("{} is not in 1..=100", self.stabilization_iterations),
+            ));
+        }
         if !(self.friction >= 0.0 && self.friction.is_finite()) {
             return Err(invalid(
                 "physics.friction",

@@ -285,6 +285,11 @@ pub struct PhysicsSpec {
     /// within 2.6 % of 16 substeps' and the impulse within 1.4 % on hole_z (`cdsim converge`, the
     /// table in docs/physics.md).
     pub substeps: usize,
+    /// The solver's unbiased passes per physics step (rapier's
+    /// `num_internal_stabilization_iterations`): the only passes that solve friction, so a peg
+    /// held by several frictional contacts at once needs more than one. 4 gives the uncertainty
+    /// study's outcomes at a 0.25 ms step for 1.13–1.2× the cost of 1 (docs/results.md).
+    pub stabilization_iterations: usize,
     /// Damping ratio ζ of the joint impedance (the paper's D_i). A negative value is accepted
     /// and is unstable on purpose: it exists to exercise the divergence handling.
     pub damping_ratio: f64,
@@ -314,6 +319,7 @@ impl Default for PhysicsSpec {
     fn default() -> Self {
         Self {
             substeps: 1,
+            stabilization_iterations: 1,
             damping_ratio: 0.7,
             friction: 0.4,
             prediction_distance: 0.0005,

@@ -1,9 +1,10 @@
 //! `cdsim converge`: how the contact metrics move with the physics' resolution. One setting is
 //! varied at a time around the scenario's own (the loop's tick rate, physics substeps per tick,
-//! contact prediction distance, the distance within which contacts always reach the solver,
-//! contact stiffness), every run in the physics with the scenario's mode, and each metric is
-//! compared with the finest value of that setting (the fastest tick, most substeps, largest
-//! prediction and active distances, stiffest contacts), the closest the engine gets to
+//! the solver's friction passes per step, contact prediction distance, the distance within which
+//! contacts always reach the solver, contact stiffness), every run in the physics with the
+//! scenario's mode, and each metric is compared with the finest value of that setting (the
+//! fastest tick, most substeps and passes, largest prediction and active distances, stiffest
+//! contacts), the closest the engine gets to
 //! converged; each row also carries the two physical checks of Eq. 3 at that setting
 //! (probe-stiffness, and the F/T at rest against K_c·Δx). The defaults are chosen from this
 //! table (docs/physics.md).
@@ -28,6 +29,8 @@ pub enum Knob {
     TickRate,
     /// `physics.substeps`.
     Substeps,
+    /// `physics.stabilization_iterations`: friction's passes per physics step.
+    StabilizationIterations,
     /// `physics.prediction_distance` (m).
     PredictionDistance,
     /// `physics.active_contact_distance` (m); its finest value is the prediction distance,
@@ -43,6 +46,7 @@ impl Knob {
         match self {
             Knob::TickRate => "controller.rate_hz",
             Knob::Substeps => "physics.substeps",
+            Knob::StabilizationIterations => "physics.stabilization_iterations",
             Knob::PredictionDistance => "physics.prediction_distance",
             Knob::ActiveContactDistance => "physics.active_contact_distance",
             Knob::ContactFrequency => "physics.contact_frequency_hz",
@@ -51,7 +55,8 @@ impl Knob {
 
     /// `scenario` with this setting at `v`, checked.
     fn apply(self, scenario: &Scenario, v: f64) -> Result<Scenario> {
-        if self == Knob::Substeps && !(v >= 1.0 && v.fract() == 0.0) {
+        let counted = matches!(self, Knob::Substeps | Knob::StabilizationIterations);
+        if counted && !(v >= 1.0 && v.fract() == 0.0) {
             return Err(Error::Request {
                 path: scenario.path.clone(),
                 message: format!("{}: {v} is not a whole number ≥ 1", self.field()),
@@ -60,6 +65,7 @@ impl Knob {
         scenario.edited(|s| match self {
             Knob::TickRate => s.controller.cds.rate_hz = v,
             Knob::Substeps => s.physics.substeps = v as usize,
+            Knob::StabilizationIterations => s.physics.stabilization_iterations = v as usize,
             Knob::PredictionDistance => s.physics.prediction_distance = v,
             Knob::ActiveContactDistance => s.physics.active_contact_distance = v,
             Knob::ContactFrequency => s.physics.contact_frequency_hz = Some(v),
@@ -79,6 +85,7 @@ impl Default for Study {
             axes: vec![
                 (Knob::TickRate, vec![250.0, 500.0, 1000.0, 2000.0, 4000.0]),
                 (Knob::Substeps, vec![1.0, 2.0, 4.0, 8.0, 16.0]),
+                (Knob::StabilizationIterations, vec![1.0, 2.0, 4.0, 8.0]),
                 (Knob::PredictionDistance, vec![0.0005, 0.001, 0.002, 0.004]),
                 (
                     Knob::ActiveContactDistance,
