@@ -26,6 +26,15 @@ fn positive(field: &str, v: f64) -> Result<()> {
     }
 }
 
+/// A per-step count of the physics (substeps, solver passes), in 1..=100.
+fn step_count(field: &str, n: usize) -> Result<()> {
+    if (1..=100).contains(&n) {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("{n} is not in 1..=100")))
+    }
+}
+
 /// A single finite value ≥ 0.
 fn non_negative(field: &str, v: f64) -> Result<()> {
     if v.is_finite() && v >= 0.0 {
@@ -312,18 +321,11 @@ impl PhysicsSpec {
                 format!("{} must be finite and ≥ 0", self.active_contact_distance),
             ));
         }
-        if self.substeps == 0 || self.substeps > 100 {
-            return Err(invalid(
-                "physics.substeps",
-                format!("{} is not in 1..=100", self.substeps),
-            ));
-        }
-        if self.stabilization_iterations == 0 || self.stabilization_iterations > 100 {
-            return Err(invalid(
-                "physics.stabilization_iterations",
-                format!("{} is not in 1..=100", self.stabilization_iterations),
-            ));
-        }
+        step_count("physics.substeps", self.substeps)?;
+        step_count(
+            "physics.stabilization_iterations",
+            self.stabilization_iterations,
+        )?;
         if !(self.friction >= 0.0 && self.friction.is_finite()) {
             return Err(invalid(
                 "physics.friction",

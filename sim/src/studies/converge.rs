@@ -4,10 +4,9 @@
 //! contacts always reach the solver, contact stiffness), every run in the physics with the
 //! scenario's mode, and each metric is compared with the finest value of that setting (the
 //! fastest tick, most substeps and passes, largest prediction and active distances, stiffest
-//! contacts), the closest the engine gets to
-//! converged; each row also carries the two physical checks of Eq. 3 at that setting
-//! (probe-stiffness, and the F/T at rest against K_c·Δx). The defaults are chosen from this
-//! table (docs/physics.md).
+//! contacts), the closest the engine gets to converged; each row also carries the two physical
+//! checks of Eq. 3 at that setting (probe-stiffness, and the F/T at rest against K_c·Δx). The
+//! defaults are chosen from this table (docs/physics.md).
 
 use std::io::Write;
 use std::time::Instant;
